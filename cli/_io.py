@@ -1,0 +1,33 @@
+"""Shared helpers for CLI commands: reading JSON inputs and writing JSON outputs."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from tcfpp_core.exceptions import InvalidProblem
+from tcfpp_core.problem import Problem, problem_from_dict
+
+
+def read_json(path: str, what: str = "file") -> Any:
+    """Decode a JSON file (``-`` is stdin); malformed JSON raises ``json.JSONDecodeError``."""
+    text = sys.stdin.read() if path == "-" else Path(path).read_text(encoding="utf-8")
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise json.JSONDecodeError(f"{what} {path}: {exc.msg}", exc.doc, exc.pos) from None
+
+
+def read_problem(path: str) -> Problem:
+    """Read and validate a problem JSON file."""
+    data = read_json(path, "problem")
+    if not isinstance(data, dict):
+        raise InvalidProblem("the problem must be a JSON object", "problem")
+    return problem_from_dict(data)
+
+
+def print_json(obj: Any) -> None:
+    """Print ``obj`` as indented JSON on stdout."""
+    sys.stdout.write(json.dumps(obj, indent=2, allow_nan=False) + "\n")

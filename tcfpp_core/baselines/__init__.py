@@ -1,0 +1,1 @@
+"""tcfpp_core/baselines."""

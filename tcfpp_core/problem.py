@@ -1,0 +1,501 @@
+"""The planning problem: map, robot, start, goal and cable, as frozen dataclasses.
+
+A problem enters the core once, through :func:`problem_from_dict`, which checks every
+field and raises :class:`~tcfpp_core.exceptions.InvalidProblem` naming the first
+offending one. From then on the core only sees validated, immutable objects.
+
+Conventions (see ``docs/homotopy.md``):
+
+* the world is ``[0, width] x [0, height]`` in metres; its edges are walls;
+* obstacles are axis-aligned rectangles or simple polygons lying inside the world;
+  obstacle ``k`` is the ``k``-th entry of ``map.obstacles``, 1-based;
+* the robot is a disc of ``robot.radius`` metres (paper §5.3: 0.5);
+* ``cable.nodes`` omitted is Scenario 1 (the cable runs straight from the base to the
+  robot); given, it is Scenario 2, the deployed cable, base first, robot last.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import shapely
+from shapely.geometry import LineString
+from shapely.geometry import Point as ShapelyPoint
+from shapely.geometry import Polygon as ShapelyPolygon
+
+from tcfpp_core._types import Point, Polyline
+from tcfpp_core.exceptions import InvalidProblem
+
+__all__ = [
+    "DEFAULT_ROBOT_RADIUS",
+    "ENDPOINT_TOLERANCE",
+    "MAX_OBSTACLES",
+    "MAX_POLYGON_VERTICES",
+    "Cable",
+    "Obstacle",
+    "Polygon",
+    "Pose",
+    "Problem",
+    "Rectangle",
+    "Robot",
+    "WorldMap",
+    "parse_point",
+    "problem_from_dict",
+    "problem_to_dict",
+]
+
+DEFAULT_ROBOT_RADIUS = 0.5
+"""Robot radius r_rbt [m], paper §5.3."""
+
+MAX_OBSTACLES = 200
+"""Most obstacles a map may hold; larger maps are rejected (field ``map.obstacles``)."""
+
+MAX_POLYGON_VERTICES = 256
+"""Most vertices one polygon obstacle may have."""
+
+MAX_CABLE_NODES = 5000
+"""Most points a deployed cable (``cable.nodes``) may have."""
+
+ENDPOINT_TOLERANCE = 1e-6
+"""Tolerance [m] for "the cable starts at the base" and for the clearance checks."""
+
+
+@dataclass(frozen=True, slots=True)
+class Rectangle:
+    """An axis-aligned rectangular obstacle.
+
+    Attributes:
+        min: lower-left corner ``(x, y)`` [m].
+        max: upper-right corner ``(x, y)`` [m]; strictly greater than ``min`` in both axes.
+    """
+
+    min: Point
+    max: Point
+
+    @property
+    def vertices(self) -> Polyline:
+        """Corners, counter-clockwise from the lower-left one."""
+        (x0, y0), (x1, y1) = self.min, self.max
+        return ((x0, y0), (x1, y0), (x1, y1), (x0, y1))
+
+    @property
+    def anchor(self) -> Point:
+        """Ray anchor: the centre of the rectangle (h-signature convention)."""
+        return ((self.min[0] + self.max[0]) / 2.0, (self.min[1] + self.max[1]) / 2.0)
+
+    @property
+    def shape(self) -> ShapelyPolygon:
+        """The obstacle as a shapely polygon."""
+        return shapely.box(self.min[0], self.min[1], self.max[0], self.max[1])
+
+
+@dataclass(frozen=True, slots=True)
+class Polygon:
+    """A simple polygonal obstacle.
+
+    Attributes:
+        vertices: at least three ``(x, y)`` vertices [m], in either orientation, not
+            repeating the first vertex; the boundary must not self-intersect.
+    """
+
+    vertices: Polyline
+
+    @property
+    def anchor(self) -> Point:
+        """Ray anchor: the area centroid if it lies strictly inside, else an interior point.
+
+        The fallback is shapely's ``point_on_surface`` (GEOS ``PointOnSurface``): a
+        deterministic point strictly inside the polygon, on the horizontal line through
+        the middle of its bounding box.
+        """
+        poly = self.shape
+        c = poly.centroid
+        if poly.contains(c):
+            return (float(c.x), float(c.y))
+        p = poly.point_on_surface()
+        return (float(p.x), float(p.y))
+
+    @property
+    def shape(self) -> ShapelyPolygon:
+        """The obstacle as a shapely polygon."""
+        return ShapelyPolygon(self.vertices)
+
+
+Obstacle = Rectangle | Polygon
+
+
+@dataclass(frozen=True)
+class WorldMap:
+    """The world ``[0, width] x [0, height]`` [m] and its obstacles (obstacle k is 1-based)."""
+
+    width: float
+    height: float
+    obstacles: tuple[Obstacle, ...] = ()
+
+    @cached_property
+    def anchors(self) -> tuple[Point, ...]:
+        """Ray anchors of the obstacles, in obstacle order."""
+        return tuple(o.anchor for o in self.obstacles)
+
+    @cached_property
+    def shapes(self) -> tuple[ShapelyPolygon, ...]:
+        """The obstacles as shapely polygons, in obstacle order."""
+        return tuple(o.shape for o in self.obstacles)
+
+
+@dataclass(frozen=True, slots=True)
+class Robot:
+    """The robot: a disc of ``radius`` [m] (paper §5.3: 0.5)."""
+
+    radius: float = DEFAULT_ROBOT_RADIUS
+
+
+@dataclass(frozen=True, slots=True)
+class Pose:
+    """A robot pose: position ``(x, y)`` [m] and heading ``theta`` [rad] from +x."""
+
+    x: float
+    y: float
+    theta: float = 0.0
+
+    @property
+    def xy(self) -> Point:
+        """The position ``(x, y)`` [m]."""
+        return (self.x, self.y)
+
+
+@dataclass(frozen=True, slots=True)
+class Cable:
+    """The cable.
+
+    Attributes:
+        base: the fixed end, at the base station ``(x, y)`` [m].
+        length: total cable length L_cable [m].
+        nodes: the deployed cable as a polyline, base first, robot last (Scenario 2), or
+            ``None`` when the cable runs straight from the base to the robot (Scenario 1).
+    """
+
+    base: Point
+    length: float
+    nodes: Polyline | None = None
+
+    def polyline(self, robot: Point) -> Polyline:
+        """The cable's current placement: ``nodes``, or the segment base→robot."""
+        return self.nodes if self.nodes is not None else (self.base, robot)
+
+    def deployed_length(self, robot: Point) -> float:
+        """Length [m] of :meth:`polyline`."""
+        pts = self.polyline(robot)
+        return sum(math.dist(a, b) for a, b in zip(pts, pts[1:], strict=False))
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A validated planning problem (also the body of ``POST /v1/reference-paths``)."""
+
+    map: WorldMap
+    start: Pose
+    goal: Pose
+    cable: Cable
+    robot: Robot = field(default_factory=Robot)
+    name: str | None = None
+    description: str | None = None
+
+    @property
+    def scenario(self) -> int:
+        """1 when the cable runs straight from the base (unreeling), 2 when deployed."""
+        return 1 if self.cable.nodes is None else 2
+
+    @cached_property
+    def cable_polyline(self) -> Polyline:
+        """The current cable placement, base first, robot last."""
+        return self.cable.polyline(self.start.xy)
+
+
+# ---------------------------------------------------------------------------------------
+# Parsing and validation
+# ---------------------------------------------------------------------------------------
+
+_PROBLEM_KEYS = {"map", "robot", "start", "goal", "cable", "name", "description"}
+
+
+def _require_mapping(value: object, where: str) -> Mapping[str, Any]:
+    if not isinstance(value, Mapping):
+        raise InvalidProblem(f"must be an object, got {type(value).__name__}", where)
+    return value
+
+
+def _reject_unknown(obj: Mapping[str, Any], allowed: set[str], where: str) -> None:
+    unknown = sorted(set(obj) - allowed)
+    if unknown:
+        prefix = f"{where}." if where else ""
+        raise InvalidProblem(
+            f"unknown field; allowed fields are {sorted(allowed)}", prefix + unknown[0]
+        )
+
+
+def _number(value: object, where: str, *, positive: bool = False) -> float:
+    # bool is an int subclass; true/false is never a coordinate.
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise InvalidProblem(f"must be a number, got {type(value).__name__}", where)
+    v = float(value)
+    if not math.isfinite(v):
+        raise InvalidProblem("must be a finite number", where)
+    if positive and v <= 0.0:
+        raise InvalidProblem(f"must be positive, got {v:g}", where)
+    return v
+
+
+def _get(obj: Mapping[str, Any], key: str, where: str) -> Any:
+    if key not in obj:
+        raise InvalidProblem("missing required field", f"{where}.{key}" if where else key)
+    return obj[key]
+
+
+def parse_point(value: object, where: str) -> Point:
+    """Parse ``[x, y]`` (finite numbers) or raise :class:`InvalidProblem` naming ``where``."""
+    if isinstance(value, str | bytes) or not isinstance(value, Sequence) or len(value) != 2:
+        raise InvalidProblem("must be a pair [x, y] of numbers", where)
+    return (_number(value[0], f"{where}[0]"), _number(value[1], f"{where}[1]"))
+
+
+def _parse_pose(value: object, where: str, *, theta_allowed: bool = True) -> Pose:
+    obj = _require_mapping(value, where)
+    _reject_unknown(obj, {"x", "y", "theta"}, where)
+    x = _number(_get(obj, "x", where), f"{where}.x")
+    y = _number(_get(obj, "y", where), f"{where}.y")
+    theta = _number(obj["theta"], f"{where}.theta") if "theta" in obj else 0.0
+    return Pose(x, y, theta)
+
+
+def _parse_obstacle(value: object, where: str) -> Obstacle:
+    obj = _require_mapping(value, where)
+    kind = _get(obj, "type", where)
+    if kind == "rectangle":
+        _reject_unknown(obj, {"type", "min", "max"}, where)
+        lo = parse_point(_get(obj, "min", where), f"{where}.min")
+        hi = parse_point(_get(obj, "max", where), f"{where}.max")
+        if not (lo[0] < hi[0] and lo[1] < hi[1]):
+            raise InvalidProblem("must be greater than min in both x and y", f"{where}.max")
+        return Rectangle(lo, hi)
+    if kind == "polygon":
+        _reject_unknown(obj, {"type", "vertices"}, where)
+        raw = _get(obj, "vertices", where)
+        if isinstance(raw, str | bytes) or not isinstance(raw, Sequence):
+            raise InvalidProblem("must be a list of [x, y] points", f"{where}.vertices")
+        if not 3 <= len(raw) <= MAX_POLYGON_VERTICES:
+            raise InvalidProblem(
+                f"must have between 3 and {MAX_POLYGON_VERTICES} vertices, got {len(raw)}",
+                f"{where}.vertices",
+            )
+        verts = tuple(parse_point(p, f"{where}.vertices[{i}]") for i, p in enumerate(raw))
+        if len(verts) > 3 and verts[0] == verts[-1]:
+            verts = verts[:-1]
+        ring = ShapelyPolygon(verts)
+        if not ring.exterior.is_simple or not ring.is_valid or ring.area <= 0.0:
+            raise InvalidProblem(
+                "polygon is not simple (its edges cross, repeat or enclose no area)",
+                f"{where}.vertices",
+            )
+        return Polygon(verts)
+    raise InvalidProblem(
+        f"must be 'rectangle' or 'polygon', got {kind!r}", f"{where}.type"
+    )
+
+
+def _parse_map(value: object, max_obstacles: int) -> WorldMap:
+    obj = _require_mapping(value, "map")
+    _reject_unknown(obj, {"width", "height", "obstacles"}, "map")
+    width = _number(_get(obj, "width", "map"), "map.width", positive=True)
+    height = _number(_get(obj, "height", "map"), "map.height", positive=True)
+    raw = obj.get("obstacles", [])
+    if isinstance(raw, str | bytes) or not isinstance(raw, Sequence):
+        raise InvalidProblem("must be a list of obstacles", "map.obstacles")
+    if len(raw) > max_obstacles:
+        raise InvalidProblem(
+            f"at most {max_obstacles} obstacles are accepted, got {len(raw)}", "map.obstacles"
+        )
+    obstacles = tuple(_parse_obstacle(o, f"map.obstacles[{i}]") for i, o in enumerate(raw))
+    for i, ob in enumerate(obstacles):
+        x0, y0, x1, y1 = ob.shape.bounds
+        if x0 < 0.0 or y0 < 0.0 or x1 > width or y1 > height:
+            raise InvalidProblem(
+                f"obstacle lies outside the map [0, {width:g}] x [0, {height:g}]",
+                f"map.obstacles[{i}]",
+            )
+    return WorldMap(width, height, obstacles)
+
+
+def _check_disc_free(
+    wmap: WorldMap, p: Point, radius: float, where: str, what: str
+) -> None:
+    x, y = p
+    tol = ENDPOINT_TOLERANCE
+    if not (
+        radius - tol <= x <= wmap.width - radius + tol
+        and radius - tol <= y <= wmap.height - radius + tol
+    ):
+        raise InvalidProblem(
+            f"{what} at ({x:g}, {y:g}) with radius {radius:g} is not inside the map "
+            f"[0, {wmap.width:g}] x [0, {wmap.height:g}]",
+            where,
+        )
+    pt = ShapelyPoint(x, y)
+    for k, shape in enumerate(wmap.shapes):
+        d = shape.distance(pt)
+        if d < radius - tol:
+            inside = "inside" if d == 0.0 else f"within {radius:g} m of"
+            raise InvalidProblem(
+                f"{what} at ({x:g}, {y:g}) is {inside} obstacle {k + 1} "
+                f"(map.obstacles[{k}])",
+                where,
+            )
+
+
+def _first_crossed_obstacle(wmap: WorldMap, pts: Polyline) -> tuple[int, int] | None:
+    """(segment index, obstacle index) of the first segment entering an obstacle's interior.
+
+    Lying along an edge or touching a corner is allowed: the cable may rest against an
+    obstacle; it may not pass through one.
+    """
+    for s, (a, b) in enumerate(zip(pts, pts[1:], strict=False)):
+        seg = LineString([a, b]) if a != b else ShapelyPoint(a)
+        for k, shape in enumerate(wmap.shapes):
+            if seg.intersects(shape) and not seg.touches(shape):
+                inter = seg.intersection(shape)
+                if inter.length > ENDPOINT_TOLERANCE or shape.contains(seg):
+                    return s, k
+    return None
+
+
+def _parse_cable(value: object, wmap: WorldMap, start: Pose, radius: float) -> Cable:
+    obj = _require_mapping(value, "cable")
+    _reject_unknown(obj, {"base", "length", "nodes"}, "cable")
+    base = parse_point(_get(obj, "base", "cable"), "cable.base")
+    length = _number(_get(obj, "length", "cable"), "cable.length", positive=True)
+    bx, by = base
+    if not (0.0 <= bx <= wmap.width and 0.0 <= by <= wmap.height):
+        raise InvalidProblem("cable base lies outside the map", "cable.base")
+    bp = ShapelyPoint(bx, by)
+    for k, shape in enumerate(wmap.shapes):
+        if shape.contains(bp):
+            raise InvalidProblem(f"cable base is inside obstacle {k + 1}", "cable.base")
+    raw = obj.get("nodes")
+    nodes: Polyline | None = None
+    if raw is not None:
+        if isinstance(raw, str | bytes) or not isinstance(raw, Sequence):
+            raise InvalidProblem("must be a list of [x, y] points", "cable.nodes")
+        if not 2 <= len(raw) <= MAX_CABLE_NODES:
+            raise InvalidProblem(
+                f"must have between 2 and {MAX_CABLE_NODES} points, got {len(raw)}",
+                "cable.nodes",
+            )
+        nodes = tuple(parse_point(p, f"cable.nodes[{i}]") for i, p in enumerate(raw))
+        if math.dist(nodes[0], base) > ENDPOINT_TOLERANCE:
+            raise InvalidProblem("the cable must start at cable.base", "cable.nodes[0]")
+        if math.dist(nodes[-1], start.xy) > radius + ENDPOINT_TOLERANCE:
+            raise InvalidProblem(
+                f"the cable must end at the robot (within its radius {radius:g} m of start)",
+                f"cable.nodes[{len(nodes) - 1}]",
+            )
+        for i, (x, y) in enumerate(nodes):
+            if not (0.0 <= x <= wmap.width and 0.0 <= y <= wmap.height):
+                raise InvalidProblem("cable node lies outside the map", f"cable.nodes[{i}]")
+        pts = nodes
+        where = "cable.nodes"
+    else:
+        pts = (base, start.xy)
+        where = "cable.base"
+    hit = _first_crossed_obstacle(wmap, pts)
+    if hit is not None:
+        s, k = hit
+        detail = f"segment {s} (nodes {s}-{s + 1})" if nodes is not None else (
+            "the straight cable from the base to the start"
+        )
+        raise InvalidProblem(f"{detail} crosses obstacle {k + 1}", where)
+    deployed = sum(math.dist(a, b) for a, b in zip(pts, pts[1:], strict=False))
+    if deployed > length * (1.0 + 1e-9) + ENDPOINT_TOLERANCE:
+        raise InvalidProblem(
+            f"the deployed cable is {deployed:.3f} m long, more than cable.length "
+            f"{length:g} m",
+            "cable.length",
+        )
+    return Cable(base, length, nodes)
+
+
+def problem_from_dict(
+    data: object, *, max_obstacles: int = MAX_OBSTACLES
+) -> Problem:
+    """Validate a decoded JSON problem and build the frozen :class:`Problem`.
+
+    Args:
+        data: the decoded JSON object (see the contract in ``docs/homotopy.md``).
+        max_obstacles: most obstacles accepted (field ``map.obstacles``).
+
+    Raises:
+        InvalidProblem: naming the first offending field.
+    """
+    obj = _require_mapping(data, "problem")
+    _reject_unknown(obj, _PROBLEM_KEYS, "")
+    wmap = _parse_map(_get(obj, "map", ""), max_obstacles)
+    robot_raw = obj.get("robot", {})
+    robot_obj = _require_mapping(robot_raw, "robot")
+    _reject_unknown(robot_obj, {"radius"}, "robot")
+    radius = (
+        _number(robot_obj["radius"], "robot.radius", positive=True)
+        if "radius" in robot_obj
+        else DEFAULT_ROBOT_RADIUS
+    )
+    if 2 * radius >= min(wmap.width, wmap.height):
+        raise InvalidProblem("the robot does not fit in the map", "robot.radius")
+    start = _parse_pose(_get(obj, "start", ""), "start")
+    goal = _parse_pose(_get(obj, "goal", ""), "goal")
+    _check_disc_free(wmap, start.xy, radius, "start", "start")
+    _check_disc_free(wmap, goal.xy, radius, "goal", "goal")
+    cable = _parse_cable(_get(obj, "cable", ""), wmap, start, radius)
+    name = obj.get("name")
+    desc = obj.get("description")
+    for key, val in (("name", name), ("description", desc)):
+        if val is not None and not isinstance(val, str):
+            raise InvalidProblem("must be a string", key)
+    return Problem(
+        map=wmap,
+        start=start,
+        goal=goal,
+        cable=cable,
+        robot=Robot(radius),
+        name=name if isinstance(name, str) else None,
+        description=desc if isinstance(desc, str) else None,
+    )
+
+
+def _obstacle_to_dict(o: Obstacle) -> dict[str, Any]:
+    if isinstance(o, Rectangle):
+        return {"type": "rectangle", "min": list(o.min), "max": list(o.max)}
+    return {"type": "polygon", "vertices": [list(v) for v in o.vertices]}
+
+
+def problem_to_dict(problem: Problem) -> dict[str, Any]:
+    """The JSON form of a problem; ``problem_from_dict(problem_to_dict(p)) == p``."""
+    out: dict[str, Any] = {}
+    if problem.name is not None:
+        out["name"] = problem.name
+    if problem.description is not None:
+        out["description"] = problem.description
+    out["map"] = {
+        "width": problem.map.width,
+        "height": problem.map.height,
+        "obstacles": [_obstacle_to_dict(o) for o in problem.map.obstacles],
+    }
+    out["robot"] = {"radius": problem.robot.radius}
+    out["start"] = {"x": problem.start.x, "y": problem.start.y, "theta": problem.start.theta}
+    out["goal"] = {"x": problem.goal.x, "y": problem.goal.y}
+    cable: dict[str, Any] = {"base": list(problem.cable.base), "length": problem.cable.length}
+    if problem.cable.nodes is not None:
+        cable["nodes"] = [list(p) for p in problem.cable.nodes]
+    out["cable"] = cable
+    return out
