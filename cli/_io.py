@@ -18,6 +18,10 @@ def read_json(path: str, what: str = "file") -> Any:
         return json.loads(text)
     except json.JSONDecodeError as exc:
         raise json.JSONDecodeError(f"{what} {path}: {exc.msg}", exc.doc, exc.pos) from None
+    except (ValueError, RecursionError) as exc:
+        # too deeply nested, or an integer with more digits than Python converts
+        msg = "nested too deeply" if isinstance(exc, RecursionError) else str(exc)
+        raise json.JSONDecodeError(f"{what} {path}: {msg}", text, 0) from None
 
 
 def read_problem(path: str) -> Problem:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 import json
 import sys
 from collections.abc import Sequence
@@ -47,11 +48,11 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _available(name: str) -> bool:
+    """Whether the command's module is present (commands land one issue at a time)."""
     try:
-        importlib.util.find_spec(COMMANDS[name][0])  # type: ignore[attr-defined]
+        return importlib.util.find_spec(COMMANDS[name][0]) is not None
     except ModuleNotFoundError:
         return False
-    return importlib.util.find_spec(COMMANDS[name][0]) is not None  # type: ignore[attr-defined]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -16,6 +16,7 @@ Conventions (see ``docs/homotopy.md``):
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -190,7 +191,7 @@ class Cable:
     def deployed_length(self, robot: Point) -> float:
         """Length [m] of :meth:`polyline`."""
         pts = self.polyline(robot)
-        return sum(math.dist(a, b) for a, b in zip(pts, pts[1:], strict=False))
+        return sum(math.dist(a, b) for a, b in itertools.pairwise(pts))
 
 
 @dataclass(frozen=True)
@@ -242,7 +243,10 @@ def _number(value: object, where: str, *, positive: bool = False) -> float:
     # bool is an int subclass; true/false is never a coordinate.
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise InvalidProblem(f"must be a number, got {type(value).__name__}", where)
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:  # a JSON integer beyond float range
+        raise InvalidProblem("must be a finite number", where) from None
     if not math.isfinite(v):
         raise InvalidProblem("must be a finite number", where)
     if positive and v <= 0.0:
@@ -302,9 +306,7 @@ def _parse_obstacle(value: object, where: str) -> Obstacle:
                 f"{where}.vertices",
             )
         return Polygon(verts)
-    raise InvalidProblem(
-        f"must be 'rectangle' or 'polygon', got {kind!r}", f"{where}.type"
-    )
+    raise InvalidProblem(f"must be 'rectangle' or 'polygon', got {kind!r}", f"{where}.type")
 
 
 def _parse_map(value: object, max_obstacles: int) -> WorldMap:
@@ -330,9 +332,7 @@ def _parse_map(value: object, max_obstacles: int) -> WorldMap:
     return WorldMap(width, height, obstacles)
 
 
-def _check_disc_free(
-    wmap: WorldMap, p: Point, radius: float, where: str, what: str
-) -> None:
+def _check_disc_free(wmap: WorldMap, p: Point, radius: float, where: str, what: str) -> None:
     x, y = p
     tol = ENDPOINT_TOLERANCE
     if not (
@@ -350,8 +350,7 @@ def _check_disc_free(
         if d < radius - tol:
             inside = "inside" if d == 0.0 else f"within {radius:g} m of"
             raise InvalidProblem(
-                f"{what} at ({x:g}, {y:g}) is {inside} obstacle {k + 1} "
-                f"(map.obstacles[{k}])",
+                f"{what} at ({x:g}, {y:g}) is {inside} obstacle {k + 1} (map.obstacles[{k}])",
                 where,
             )
 
@@ -362,7 +361,7 @@ def _first_crossed_obstacle(wmap: WorldMap, pts: Polyline) -> tuple[int, int] | 
     Lying along an edge or touching a corner is allowed: the cable may rest against an
     obstacle; it may not pass through one.
     """
-    for s, (a, b) in enumerate(zip(pts, pts[1:], strict=False)):
+    for s, (a, b) in enumerate(itertools.pairwise(pts)):
         seg = LineString([a, b]) if a != b else ShapelyPoint(a)
         for k, shape in enumerate(wmap.shapes):
             if seg.intersects(shape) and not seg.touches(shape):
@@ -413,23 +412,22 @@ def _parse_cable(value: object, wmap: WorldMap, start: Pose, radius: float) -> C
     hit = _first_crossed_obstacle(wmap, pts)
     if hit is not None:
         s, k = hit
-        detail = f"segment {s} (nodes {s}-{s + 1})" if nodes is not None else (
-            "the straight cable from the base to the start"
+        detail = (
+            f"segment {s} (nodes {s}-{s + 1})"
+            if nodes is not None
+            else ("the straight cable from the base to the start")
         )
         raise InvalidProblem(f"{detail} crosses obstacle {k + 1}", where)
-    deployed = sum(math.dist(a, b) for a, b in zip(pts, pts[1:], strict=False))
+    deployed = sum(math.dist(a, b) for a, b in itertools.pairwise(pts))
     if deployed > length * (1.0 + 1e-9) + ENDPOINT_TOLERANCE:
         raise InvalidProblem(
-            f"the deployed cable is {deployed:.3f} m long, more than cable.length "
-            f"{length:g} m",
+            f"the deployed cable is {deployed:.3f} m long, more than cable.length {length:g} m",
             "cable.length",
         )
     return Cable(base, length, nodes)
 
 
-def problem_from_dict(
-    data: object, *, max_obstacles: int = MAX_OBSTACLES
-) -> Problem:
+def problem_from_dict(data: object, *, max_obstacles: int = MAX_OBSTACLES) -> Problem:
     """Validate a decoded JSON problem and build the frozen :class:`Problem`.
 
     Args:
@@ -494,6 +492,9 @@ def problem_to_dict(problem: Problem) -> dict[str, Any]:
     out["robot"] = {"radius": problem.robot.radius}
     out["start"] = {"x": problem.start.x, "y": problem.start.y, "theta": problem.start.theta}
     out["goal"] = {"x": problem.goal.x, "y": problem.goal.y}
+    if problem.goal.theta != 0.0:
+        # a goal heading is optional input; keep it so that the round trip is exact
+        out["goal"]["theta"] = problem.goal.theta
     cable: dict[str, Any] = {"base": list(problem.cable.base), "length": problem.cable.length}
     if problem.cable.nodes is not None:
         cable["nodes"] = [list(p) for p in problem.cable.nodes]

@@ -1,1 +1,1 @@
-"""tcfpp_core/experiment."""
+"""The paper's experiment (§6): cases, resumable parallel runs, Table 2 and Fig. 6."""

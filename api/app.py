@@ -1,0 +1,92 @@
+"""The FastAPI application factory (``uvicorn --factory api.app:create_app``)."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Iterator
+
+from fastapi import Depends, FastAPI
+from prometheus_client import CollectorRegistry, Counter, Histogram
+from prometheus_client.core import GaugeMetricFamily
+from prometheus_client.registry import Collector
+
+from api.deps import get_tenant
+from api.errors import install_error_handlers
+from api.middleware import BodyLimitMiddleware, MetricsMiddleware
+from api.routes import evaluations, health, maps, policies, reference_paths, training_jobs
+from api.settings import ApiSettings
+from services.context import ServiceContext
+from worker.celery_app import CeleryDispatcher, make_celery
+
+__all__ = ["create_app"]
+
+_log = logging.getLogger(__name__)
+
+_LATENCY_BUCKETS = (0.005, 0.01, 0.025, 0.05, 0.075, 0.1, 0.25, 0.5, 1.0, 2.5, 5.0, 10.0)
+
+
+class _JobsCollector(Collector):
+    """Jobs by state and queue depth, read from Redis at scrape time."""
+
+    def __init__(self, ctx: ServiceContext, dispatcher: CeleryDispatcher) -> None:
+        self.ctx = ctx
+        self.dispatcher = dispatcher
+
+    def collect(self) -> Iterator[GaugeMetricFamily]:
+        jobs = GaugeMetricFamily(
+            "tcfpp_jobs",
+            "Training jobs by state (queued/running now; finished states cumulative)",
+            labels=["state"],
+        )
+        depth = GaugeMetricFamily("tcfpp_queue_depth", "Messages waiting in the training queue")
+        try:
+            for state, n in self.ctx.jobs.count_by_state().items():
+                jobs.add_metric([state], n)
+            depth.add_metric([], self.dispatcher.queue_depth(self.ctx.redis, self.ctx.settings))
+        except Exception:
+            _log.warning("metrics: redis unavailable", exc_info=True)
+        yield jobs
+        yield depth
+
+
+def create_app(settings: ApiSettings | None = None) -> FastAPI:
+    """Build the API for ``settings`` (default: from the ``TCFPP_*`` environment)."""
+    settings = settings or ApiSettings()
+    ctx = ServiceContext.from_settings(settings)
+    dispatcher = CeleryDispatcher(make_celery(settings))
+    app = FastAPI(
+        title="TCFPP planning service",
+        version="1.0.0",
+        description="Tangle- and contact-free path planning for tethered mobile robots: "
+        "reference paths, path evaluation, DQN training jobs and trained policies.",
+    )
+    app.state.settings = settings
+    app.state.ctx = ctx
+    app.state.dispatcher = dispatcher
+    app.state.key_digests = settings.key_digests()
+    registry = CollectorRegistry()
+    requests = Counter(
+        "tcfpp_http_requests",
+        "HTTP requests by method, route template and status",
+        ["method", "route", "status"],
+        registry=registry,
+    )
+    latency = Histogram(
+        "tcfpp_http_request_duration_seconds",
+        "HTTP request latency by method and route template",
+        ["method", "route"],
+        buckets=_LATENCY_BUCKETS,
+        registry=registry,
+    )
+    registry.register(_JobsCollector(ctx, dispatcher))
+    app.state.registry = registry
+
+    install_error_handlers(app)
+    auth = [Depends(get_tenant)]
+    for module in (maps, reference_paths, evaluations, training_jobs, policies):
+        app.include_router(module.router, dependencies=auth)
+    app.include_router(health.router)
+    # Outermost first: metrics see every answer, including a 413 from the body limit.
+    app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
+    app.add_middleware(MetricsMiddleware, requests=requests, latency=latency)
+    return app

@@ -1,0 +1,51 @@
+"""``/healthz``, ``/readyz`` and ``/metrics`` (outside ``/v1``, no authentication)."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from fastapi import APIRouter, Request, Response
+from fastapi.responses import JSONResponse
+from prometheus_client import CONTENT_TYPE_LATEST, generate_latest
+
+router = APIRouter(tags=["operations"])
+
+
+@router.get("/healthz", summary="Liveness")
+def healthz() -> dict[str, str]:
+    """The process is up."""
+    return {"status": "ok"}
+
+
+@router.get("/readyz", summary="Readiness", responses={503: {"description": "not ready"}})
+def readyz(request: Request) -> Response:
+    """Redis answers a ping and at least one worker answers a Celery ping."""
+    state = request.app.state
+    cached: tuple[float, int, dict[str, Any]] | None = getattr(state, "ready_cache", None)
+    if cached is not None and time.monotonic() - cached[0] < 2.0:
+        return JSONResponse(cached[2], status_code=cached[1])
+    checks: dict[str, Any] = {}
+    try:
+        checks["redis"] = bool(state.ctx.redis.ping())
+    except Exception as exc:
+        checks["redis"] = False
+        checks["redis_error"] = str(exc)
+    workers = 0
+    if checks["redis"]:
+        try:
+            workers = state.dispatcher.ping(timeout_s=state.settings.readiness_timeout_s)
+        except Exception as exc:
+            checks["workers_error"] = str(exc)
+    checks["workers"] = workers
+    ready = bool(checks["redis"]) and workers > 0
+    body = {"status": "ready" if ready else "not ready", "checks": checks}
+    code = 200 if ready else 503
+    state.ready_cache = (time.monotonic(), code, body)
+    return JSONResponse(body, status_code=code)
+
+
+@router.get("/metrics", summary="Prometheus metrics", response_class=Response)
+def metrics(request: Request) -> Response:
+    """Requests by route, status and latency; jobs by state; queue depth."""
+    return Response(generate_latest(request.app.state.registry), media_type=CONTENT_TYPE_LATEST)

@@ -1,0 +1,54 @@
+"""``/v1/policies``: trained policies, their download and their replay."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Body, Request, Response
+
+from api.deps import Ctx, Tenant, require_json
+from api.schemas import PolicyOut, RolloutIn
+from services import policies
+
+router = APIRouter(prefix="/v1/policies", tags=["policies"])
+
+
+@router.get("/{policy_id}", response_model=PolicyOut, summary="Describe a policy")
+def get_policy(policy_id: str, ctx: Ctx, tenant: Tenant) -> dict[str, Any]:
+    """Its sha256, size, training parameters and provenance."""
+    return policies.get_policy(ctx, tenant=tenant, policy_id=policy_id)
+
+
+@router.get(
+    "/{policy_id}/download",
+    response_class=Response,
+    responses={200: {"content": {"application/zip": {}}}},
+    summary="Download a policy",
+)
+def download(policy_id: str, ctx: Ctx, tenant: Tenant) -> Response:
+    """The stable-baselines3 zip; its sha256 is in the ``Digest``-style headers."""
+    data, sha = policies.download_policy(ctx, tenant=tenant, policy_id=policy_id)
+    return Response(
+        content=data,
+        media_type="application/zip",
+        headers={
+            "Content-Disposition": f'attachment; filename="{policy_id}.zip"',
+            "X-Content-SHA256": sha,
+            "ETag": f'"{sha}"',
+        },
+    )
+
+
+@router.post("/{policy_id}/rollout", summary="Replay a policy")
+def rollout(
+    policy_id: str,
+    request: Request,
+    ctx: Ctx,
+    tenant: Tenant,
+    body: Annotated[RolloutIn | None, Body()] = None,
+) -> dict[str, Any]:
+    """Greedy rollout of the stored policy: planned path, reached_goal, tracking metrics."""
+    if body is not None:
+        require_json(request)
+    problem = body.problem.to_core() if body is not None and body.problem else None
+    return policies.rollout_policy(ctx, tenant=tenant, policy_id=policy_id, problem_data=problem)

@@ -1,0 +1,31 @@
+"""``/v1/reference-paths``: the homotopy-aware reference path, synchronously."""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from fastapi import APIRouter, Depends, Query
+
+from api.deps import Settings, require_json
+from api.schemas import ProblemIn
+from services import planning
+from tcfpp_core.exceptions import InvalidOption
+
+router = APIRouter(prefix="/v1/reference-paths", tags=["reference paths"])
+
+
+# A plain ``def``: FastAPI runs it in its thread pool, so the CPU-bound search never
+# blocks the event loop.
+@router.post("", dependencies=[Depends(require_json)], summary="Plan a reference path")
+def create_reference_path(
+    problem: ProblemIn,
+    settings: Settings,
+    method: Literal["default", "yen"] = Query("default", description="enumeration method"),
+    k: int = Query(120, ge=1, le=500, description="Yen's k (method=yen only)"),
+) -> dict[str, Any]:
+    """Whether the goal is reachable with this cable and, if so, the reference path."""
+    if method == "yen" and not settings.allow_yen:
+        raise InvalidOption("method=yen is disabled on this server (TCFPP_ALLOW_YEN)", "method")
+    return planning.reference_path(
+        problem.to_core(), max_obstacles=settings.max_obstacles, method=method, k=k
+    )

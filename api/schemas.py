@@ -1,0 +1,196 @@
+"""Pydantic v2 schemas of the HTTP edge: they check shapes, and document them in OpenAPI.
+
+Meaning is checked by the core (``problem_from_dict``, ``DQNParams.from_dict``), which
+names the offending field; these models only make sure the JSON has the right form.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+__all__ = [
+    "CableIn",
+    "EvaluationIn",
+    "MapIn",
+    "PolicyOut",
+    "ProblemIn",
+    "RolloutIn",
+    "TrainingIn",
+    "TrainingJobIn",
+    "TrainingJobList",
+    "TrainingJobOut",
+]
+
+PointIn = tuple[float, float]
+
+
+class _In(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+class RectangleIn(_In):
+    """An axis-aligned rectangle [m]."""
+
+    type: Literal["rectangle"]
+    min: PointIn
+    max: PointIn
+
+
+class PolygonIn(_In):
+    """A simple polygon [m], vertices in either orientation."""
+
+    type: Literal["polygon"]
+    vertices: list[PointIn] = Field(min_length=3, max_length=256)
+
+
+ObstacleIn = Annotated[RectangleIn | PolygonIn, Field(discriminator="type")]
+
+
+class MapIn(_In):
+    """The world ``[0, width] x [0, height]`` [m]; obstacle k is the k-th entry (1-based)."""
+
+    width: float = Field(gt=0)
+    height: float = Field(gt=0)
+    obstacles: list[ObstacleIn] = Field(default_factory=list)
+
+
+class RobotIn(_In):
+    """The robot disc."""
+
+    radius: float = Field(default=0.5, gt=0, description="[m], paper §5.3: 0.5")
+
+
+class PoseIn(_In):
+    """A pose: position [m] and heading [rad]."""
+
+    x: float
+    y: float
+    theta: float | None = None
+
+
+class CableIn(_In):
+    """The cable: base [m], length [m], and the deployed cable (Scenario 2) if any."""
+
+    base: PointIn
+    length: float = Field(gt=0)
+    nodes: list[PointIn] | None = Field(default=None, max_length=5000)
+
+
+class ProblemIn(_In):
+    """A planning problem (the body of ``POST /v1/reference-paths``)."""
+
+    map: MapIn
+    robot: RobotIn | None = None
+    start: PoseIn
+    goal: PoseIn
+    cable: CableIn
+    name: str | None = Field(default=None, max_length=200)
+    description: str | None = Field(default=None, max_length=2000)
+
+    def to_core(self) -> dict[str, Any]:
+        """The decoded-JSON form the core validates."""
+        return self.model_dump(mode="json", exclude_none=True)
+
+
+class EvaluationIn(_In):
+    """A problem and a path to track."""
+
+    problem: ProblemIn
+    path: list[PointIn] = Field(min_length=2, max_length=10_000)
+    record_trace: bool = False
+
+
+class TrainingIn(_In):
+    """DQN options (paper Table 1 defaults; every field optional)."""
+
+    total_timesteps: int | None = Field(default=None, description="[steps], default 300000")
+    seed: int | None = Field(default=None, description="seeds everything; default 0")
+    learning_rate: float | None = None
+    gamma: float | None = None
+    buffer_size: int | None = None
+    batch_size: int | None = None
+    target_update_interval: int | None = None
+    learning_starts: int | None = None
+    exploration_fraction: float | None = None
+    exploration_initial_eps: float | None = None
+    exploration_final_eps: float | None = None
+    net_arch: list[int] | None = Field(default=None, max_length=8)
+    train_freq: int | None = None
+    gradient_steps: int | None = None
+    max_grad_norm: float | None = None
+
+
+class TrainingJobIn(_In):
+    """The body of ``POST /v1/training-jobs``."""
+
+    problem: ProblemIn
+    training: TrainingIn = Field(default_factory=TrainingIn)
+
+    def to_core(self) -> dict[str, Any]:
+        """Decoded JSON, unset options left out (so defaults apply)."""
+        return {
+            "problem": self.problem.to_core(),
+            "training": self.training.model_dump(mode="json", exclude_none=True),
+        }
+
+
+class RolloutIn(_In):
+    """Replay options; without a problem the policy replays the one it was trained on."""
+
+    problem: ProblemIn | None = None
+
+
+class _Out(BaseModel):
+    model_config = ConfigDict(extra="allow")
+
+
+class ProgressOut(_Out):
+    """Training progress (the worker writes it at least every 2 s)."""
+
+    timesteps: int
+    total_timesteps: int
+    fraction: float
+    episodes: int
+    mean_episode_reward: float | None = None
+    goal_reached_rate: float | None = None
+    eta_s: float | None = None
+
+
+class TrainingJobOut(_Out):
+    """A training job."""
+
+    id: str
+    status: Literal["queued", "running", "succeeded", "failed", "cancelled"]
+    created_at: str
+    updated_at: str
+    started_at: str | None
+    finished_at: str | None
+    attempts: int
+    redeliveries: int
+    cancel_requested: bool
+    training: dict[str, Any]
+    progress: ProgressOut
+    reference_path: dict[str, Any] | None
+    result: dict[str, Any] | None
+    error: dict[str, Any] | None
+    links: dict[str, str]
+
+
+class TrainingJobList(_Out):
+    """A page of jobs, newest first."""
+
+    items: list[TrainingJobOut]
+    next_page_token: str | None
+
+
+class PolicyOut(_Out):
+    """A stored policy (the zip is at ``links.download``)."""
+
+    id: str
+    job_id: str
+    sha256: str
+    size_bytes: int
+    created_at: str
+    links: dict[str, str]

@@ -1,0 +1,149 @@
+"""``tcfpp experiment {run,report,status} ...``: the paper's experiment (§6, Table 2).
+
+``run`` trains TCFPP and plans both baselines on every case (resuming: runs already in the
+CSV are skipped), in ``--jobs`` parallel processes with a progress bar, then writes the
+report. ``report`` rewrites ``table2.md`` (and ``table3.md``/``targets.txt``) and the
+Fig. 6-style PNGs from the CSV. ``status`` prints what is done as JSON.
+
+Example (the full experiment, one seed): ``tcfpp experiment run --jobs 2``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # pragma: no cover
+    from tcfpp_core.experiment.cases import RunSpec
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Register the command's arguments."""
+    parser.add_argument("action", choices=["run", "report", "status"])
+    parser.add_argument(
+        "--groups",
+        nargs="+",
+        default=["s1-dots", "s1-two-bars", "s2-dots", "s2-complex"],
+        help="case groups (default: all four)",
+    )
+    parser.add_argument("--maps", nargs="+", default=None, help="only these problem names")
+    parser.add_argument("--seeds", nargs="+", type=int, default=[0], help="training seeds")
+    parser.add_argument("--timesteps", type=int, default=300_000, help="budget per run")
+    parser.add_argument(
+        "--table3", action="store_true", help="also p_cr = 0 and 1.0 on Scenario 2 Dots"
+    )
+    parser.add_argument(
+        "--ablation", action="store_true", help="also the no-reference-term ablation (§6.3.4)"
+    )
+    parser.add_argument("--jobs", type=int, default=1, help="parallel processes (default 1)")
+    parser.add_argument("--out", default="docs/results", help="results directory (CSV, paths)")
+    parser.add_argument("--img", default="docs/img", help="directory of the Fig. 6 PNGs")
+    parser.add_argument(
+        "--policies", default="experiment-policies", help="directory of the policy zips"
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _specs(args: argparse.Namespace) -> list[RunSpec]:
+    from tcfpp_core.exceptions import InvalidOption
+    from tcfpp_core.experiment.cases import GROUPS, build_specs
+    from tcfpp_core.learning.params import DQNParams
+
+    for g in args.groups:
+        if g not in GROUPS:
+            raise InvalidOption(f"unknown group; known: {sorted(GROUPS)}", "groups")
+    DQNParams(total_timesteps=args.timesteps)  # validates the budget
+    specs = build_specs(args.groups, args.seeds, ("default",), args.timesteps, args.maps)
+    if args.table3:
+        specs += build_specs(["s2-dots"], args.seeds, ("pcr-0.0", "pcr-1.0"), args.timesteps)
+    if args.ablation:
+        specs += build_specs(args.groups, args.seeds, ("no-ref",), args.timesteps, args.maps)
+    return specs
+
+
+def _report(args: argparse.Namespace) -> dict[str, object]:
+    from pathlib import Path
+
+    from tcfpp_core.experiment.harness import read_rows
+    from tcfpp_core.experiment.report import (
+        check_targets,
+        plot_fig6,
+        table2_markdown,
+        table3_markdown,
+    )
+
+    out = Path(args.out)
+    rows = read_rows(out / "runs.csv")
+    table = table2_markdown(rows)
+    (out / "table2.md").write_text(table + "\n", encoding="utf-8")
+    targets = check_targets(rows)
+    (out / "targets.txt").write_text("\n".join(targets) + "\n", encoding="utf-8")
+    if any(r.get("variant", "").startswith("pcr-") for r in rows):
+        (out / "table3.md").write_text(table3_markdown(rows) + "\n", encoding="utf-8")
+    if any(r.get("variant") == "no-ref" for r in rows):
+        (out / "table2-no-ref.md").write_text(
+            table2_markdown(rows, "no-ref") + "\n", encoding="utf-8"
+        )
+    figs = plot_fig6(rows, out, Path(args.img))
+    return {"table2": str(out / "table2.md"), "targets": targets, "figures": [str(f) for f in figs]}
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run, report or show status."""
+    from pathlib import Path
+
+    from cli._io import print_json
+    from tcfpp_core.experiment.harness import pending_specs, read_rows, run_experiment
+
+    out = Path(args.out)
+    csv_path = out / "runs.csv"
+    if args.action == "report":
+        print_json(_report(args))
+        return 0
+    specs = _specs(args)
+    if args.action == "status":
+        todo = pending_specs(specs, csv_path)
+        print_json(
+            {
+                "total": len(specs),
+                "done": len(specs) - len(todo),
+                "pending": [s.key for s in todo],
+                "rows": len(read_rows(csv_path)),
+            }
+        )
+        return 0
+    todo = pending_specs(specs, csv_path)
+    bar = None
+    if not args.quiet:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(specs), initial=len(specs) - len(todo), unit="run", desc="runs")
+
+    def on_start(spec: object) -> None:
+        if bar is not None:
+            bar.set_postfix_str(f"started {getattr(spec, 'key', '')}")
+
+    def on_done(spec: object, rows: list[dict[str, object]]) -> None:
+        if bar is None:
+            return
+        tc = next((r for r in rows if r.get("method") == "tcfpp"), {})
+        status = "error" if tc.get("error") else f"goal={tc.get('planned_reached_goal')}"
+        bar.set_postfix_str(f"{getattr(spec, 'key', '')} {status}")
+        bar.update(1)
+
+    try:
+        ran = run_experiment(
+            specs,
+            csv_path,
+            out,
+            Path(args.policies),
+            jobs=args.jobs,
+            on_start=on_start,
+            on_done=on_done,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    report = _report(args)
+    print_json({"ran": ran, "total": len(specs), **report})
+    return 0

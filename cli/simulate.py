@@ -1,0 +1,46 @@
+"""``tcfpp simulate PROBLEM.json --path PATH.json [--trace TRACE.json]``.
+
+Tracks the path with pure pursuit (paper §6.2) and prints the metrics JSON on stdout. A
+path file is ``{"path": [[x, y], ...]}``. ``--trace`` also writes the per-step trace
+(robot pose, cable nodes, contact flags; format in ``docs/simulation.md``). ``--params``
+takes a JSON object of simulation parameter overrides (``SimParams`` field names).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+__all__ = ["add_arguments", "run"]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Register the command's arguments."""
+    parser.add_argument("problem", metavar="PROBLEM.json", help="problem file ('-' = stdin)")
+    parser.add_argument(
+        "--path", required=True, metavar="PATH.json", help='path file {"path": [[x, y], ...]}'
+    )
+    parser.add_argument("--trace", metavar="TRACE.json", help="also write the per-step trace")
+    parser.add_argument(
+        "--params", metavar="PARAMS.json", help="JSON object of SimParams overrides"
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the simulation; 0 on success (errors are mapped to exit 2 by ``cli.main``)."""
+    from cli._io import print_json, read_json, read_problem
+    from tcfpp_core.exceptions import InvalidPath
+    from tcfpp_core.sim.evaluate import evaluate_path
+    from tcfpp_core.sim.params import sim_params_from_dict
+
+    problem = read_problem(args.problem)
+    data = read_json(args.path, "path")
+    if not isinstance(data, dict) or "path" not in data:
+        raise InvalidPath('the path file must be an object {"path": [[x, y], ...]}', "path")
+    params = sim_params_from_dict(read_json(args.params, "params") if args.params else None)
+    evaluation = evaluate_path(problem, data["path"], params, record_trace=bool(args.trace))
+    if args.trace:
+        Path(args.trace).write_text(json.dumps(evaluation.trace, allow_nan=False), encoding="utf-8")
+    print_json(evaluation.metrics.to_dict())
+    return 0

@@ -1,0 +1,56 @@
+"""The service's wiring: settings, Redis clients and stores, built once per process."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import redis
+
+from services.job_store import JobStore
+from services.keys import Keys
+from services.policy_store import PolicyStore
+from services.settings import ServiceSettings
+
+__all__ = ["ServiceContext", "redis_clients"]
+
+
+def redis_clients(url: str) -> tuple[redis.Redis, redis.Redis]:
+    """A text client (``decode_responses``) and a bytes client for the same server."""
+    common = {"socket_timeout": 10.0, "socket_connect_timeout": 5.0, "health_check_interval": 30}
+    text = redis.Redis.from_url(url, decode_responses=True, **common)
+    raw = redis.Redis.from_url(url, decode_responses=False, **common)
+    return text, raw
+
+
+@dataclass
+class ServiceContext:
+    """Everything a use case needs, built from :class:`ServiceSettings`."""
+
+    settings: ServiceSettings
+    redis: redis.Redis
+    jobs: JobStore
+    policies: PolicyStore
+
+    @classmethod
+    def from_settings(cls, settings: ServiceSettings) -> ServiceContext:
+        """Connect (lazily: nothing is sent until the first command)."""
+        if not settings.redis_url:
+            raise ValueError("TCFPP_REDIS_URL is not set")
+        text, raw = redis_clients(settings.redis_url)
+        keys = Keys(settings.key_prefix)
+        return cls(
+            settings=settings,
+            redis=text,
+            jobs=JobStore(
+                text,
+                keys,
+                retention_s=settings.job_retention_s,
+                lease_timeout_s=settings.lease_timeout_s,
+            ),
+            policies=PolicyStore(raw, keys, retention_s=settings.policy_retention_s),
+        )
+
+    @property
+    def max_attempts(self) -> int:
+        """Deliveries allowed for one job: the first plus ``max_redeliveries``."""
+        return self.settings.max_redeliveries + 1

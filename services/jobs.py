@@ -1,0 +1,240 @@
+"""Training-job use cases: submit, get, list and cancel (the API's side).
+
+The worker's side, running a job, is :mod:`services.training`.
+"""
+
+from __future__ import annotations
+
+import base64
+import binascii
+import hashlib
+import json
+import re
+from datetime import UTC, datetime
+from typing import Any
+
+from services.context import ServiceContext
+from services.dispatch import Dispatcher
+from services.errors import IdempotencyMismatch, Unavailable
+from services.job_store import JOB_STATES, JobRecord
+from services.planning import parse_problem, reference_path_result
+from services.policy_store import policy_id_for_job
+from tcfpp_core.exceptions import InfeasibleGoal, InvalidOption
+from tcfpp_core.learning.params import DQNParams
+
+__all__ = [
+    "body_hash",
+    "cancel_job",
+    "decode_page_token",
+    "encode_page_token",
+    "get_job",
+    "job_view",
+    "list_jobs",
+    "submit_job",
+    "validate_training",
+]
+
+_MEMBER_RE = re.compile(r"^\d{17}:job_[0-9a-f]{32}$")
+
+# Hyper-parameters a caller may not choose: the worker decides threads and device.
+_WORKER_OWNED = ("torch_threads", "device")
+
+
+def body_hash(body: dict[str, Any]) -> str:
+    """SHA-256 of the body's canonical JSON (sorted keys): the Idempotency-Key's fingerprint."""
+    text = json.dumps(body, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def _key_hash(key: str) -> str:
+    return hashlib.sha256(key.encode("utf-8")).hexdigest()
+
+
+def validate_training(ctx: ServiceContext, training: dict[str, Any]) -> tuple[DQNParams, int]:
+    """The DQN parameters and seed of a request, within the service's limits.
+
+    Raises:
+        InvalidOption: naming ``training.<field>``.
+    """
+    s = ctx.settings
+    for name in _WORKER_OWNED:
+        if name in training:
+            raise InvalidOption("is chosen by the worker, not the caller", f"training.{name}")
+    seed = training.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
+        raise InvalidOption("must be an integer in [0, 2**32)", "training.seed")
+    params = DQNParams.from_dict(training, ignore={"seed"})
+    if params.total_timesteps > s.max_timesteps:
+        raise InvalidOption(
+            f"at most {s.max_timesteps} timesteps are accepted by this service",
+            "training.total_timesteps",
+        )
+    if params.buffer_size > s.max_buffer_size:
+        raise InvalidOption(f"at most {s.max_buffer_size}", "training.buffer_size")
+    for i, w in enumerate(params.net_arch):
+        if w > s.max_net_width:
+            raise InvalidOption(f"at most {s.max_net_width} units", f"training.net_arch[{i}]")
+    return params, seed
+
+
+def submit_job(
+    ctx: ServiceContext,
+    dispatcher: Dispatcher,
+    *,
+    tenant: str,
+    body: dict[str, Any],
+    idempotency_key: str | None,
+    max_active: int,
+) -> tuple[dict[str, Any], bool]:
+    """Validate, plan the reference path, record the job and publish it.
+
+    Returns:
+        ``(job view, created)``; ``created`` is false when an Idempotency-Key replays.
+
+    Raises:
+        InvalidProblem, InvalidOption: bad input, naming the field.
+        InfeasibleGoal: the goal cannot be reached with this cable (field ``problem.goal``).
+        IdempotencyMismatch, QueueFull, Unavailable.
+    """
+    fingerprint = body_hash(body)
+    key_hash = _key_hash(idempotency_key) if idempotency_key else None
+    if key_hash is not None:
+        # Fast path for a replay: no need to plan again.
+        existing = ctx.jobs.idempotency_lookup(tenant, key_hash)
+        if existing:
+            stored_hash, job_id = existing
+            if stored_hash != fingerprint:
+                raise IdempotencyMismatch(
+                    "this Idempotency-Key was already used with a different request body",
+                    "Idempotency-Key",
+                )
+            return job_view(ctx.jobs.get(job_id, tenant)), False
+    problem = parse_problem(
+        body.get("problem"),  # type: ignore[arg-type]
+        max_obstacles=ctx.settings.max_obstacles,
+        where="problem",
+    )
+    params, seed = validate_training(ctx, dict(body.get("training") or {}))
+    ref = reference_path_result(problem)
+    if not ref.feasible or ref.reference_path is None:
+        raise InfeasibleGoal(
+            ref.to_dict().get("message")
+            or "the goal is unreachable with this cable placement and length",
+            "problem.goal",
+        )
+    training = {**params.to_dict(), "seed": seed}
+    time_limit = ctx.settings.job_time_limit_s(params.total_timesteps)
+    record, created = ctx.jobs.create(
+        tenant=tenant,
+        problem=body["problem"],
+        training=training,
+        reference=ref.to_dict(),
+        time_limit_s=time_limit,
+        idempotency_key_hash=key_hash,
+        body_hash=fingerprint,
+        max_active=max_active,
+    )
+    if created:
+        try:
+            dispatcher.enqueue(
+                record.id,
+                soft_time_limit_s=time_limit,
+                time_limit_s=time_limit + ctx.settings.hard_limit_margin_s,
+            )
+        except Exception as exc:
+            ctx.jobs.fail_undispatched(record.id, tenant, f"the broker did not accept it: {exc}")
+            raise Unavailable("the job queue is unavailable; try again") from exc
+        ctx.jobs.mark_dispatched(record.id)
+    return job_view(ctx.jobs.get(record.id, tenant)), created
+
+
+def get_job(ctx: ServiceContext, *, tenant: str, job_id: str) -> dict[str, Any]:
+    """One job; ``NotFound`` for an unknown id or another tenant's job."""
+    return job_view(ctx.jobs.get(job_id, tenant), include_problem=True)
+
+
+def cancel_job(ctx: ServiceContext, *, tenant: str, job_id: str) -> dict[str, Any]:
+    """Cancel: a queued job never runs; a running one stops at its next progress check."""
+    return job_view(ctx.jobs.cancel(job_id, tenant))
+
+
+def encode_page_token(member: str) -> str:
+    """Opaque page token: the position of the last job returned."""
+    return base64.urlsafe_b64encode(member.encode("ascii")).decode("ascii").rstrip("=")
+
+
+def decode_page_token(token: str) -> str:
+    """Inverse of :func:`encode_page_token`; ``InvalidOption(field="page_token")`` if bad."""
+    try:
+        pad = "=" * (-len(token) % 4)
+        member = base64.urlsafe_b64decode(token + pad).decode("ascii")
+    except (binascii.Error, UnicodeDecodeError, ValueError):
+        member = ""
+    if not _MEMBER_RE.match(member):
+        raise InvalidOption("is not a page token returned by this API", "page_token")
+    return member
+
+
+def list_jobs(
+    ctx: ServiceContext,
+    *,
+    tenant: str,
+    status: str | None,
+    limit: int,
+    page_token: str | None,
+) -> dict[str, Any]:
+    """The tenant's jobs, newest first, ``limit`` per page, optionally of one status."""
+    if status is not None and status not in JOB_STATES:
+        raise InvalidOption(f"must be one of {list(JOB_STATES)}", "status")
+    after = decode_page_token(page_token) if page_token else None
+    records, next_member = ctx.jobs.page(tenant, status=status, limit=limit, after=after)
+    return {
+        "items": [job_view(r) for r in records],
+        "next_page_token": encode_page_token(next_member) if next_member else None,
+    }
+
+
+def _iso(t: float | None) -> str | None:
+    return datetime.fromtimestamp(t, UTC).isoformat() if t is not None else None
+
+
+def job_view(rec: JobRecord, *, include_problem: bool = False) -> dict[str, Any]:
+    """The JSON form of a job record (the API's ``TrainingJob``)."""
+    total = int(rec.training.get("total_timesteps", 0))
+    progress = rec.progress or {
+        "timesteps": 0,
+        "total_timesteps": total,
+        "fraction": 0.0,
+        "episodes": 0,
+        "mean_episode_reward": None,
+        "goal_reached_rate": None,
+        "elapsed_s": 0.0,
+        "steps_per_s": 0.0,
+        "eta_s": None,
+    }
+    out: dict[str, Any] = {
+        "id": rec.id,
+        "status": rec.status,
+        "created_at": _iso(rec.created_at),
+        "updated_at": _iso(rec.updated_at),
+        "started_at": _iso(rec.started_at),
+        "finished_at": _iso(rec.finished_at),
+        "attempts": rec.attempts,
+        "redeliveries": rec.redeliveries,
+        "cancel_requested": rec.cancel_requested,
+        "heartbeat_at": _iso(rec.heartbeat_at),
+        "time_limit_s": rec.time_limit_s,
+        "training": rec.training,
+        "progress": progress,
+        "reference_path": rec.reference,
+        "result": rec.result,
+        "error": rec.error,
+        "links": {"self": f"/v1/training-jobs/{rec.id}"},
+    }
+    if rec.status == "succeeded" and rec.result:
+        pid = rec.result.get("policy_id") or policy_id_for_job(rec.id)
+        out["links"]["policy"] = f"/v1/policies/{pid}"
+        out["links"]["policy_download"] = f"/v1/policies/{pid}/download"
+    if include_problem:
+        out["problem"] = rec.problem
+    return out

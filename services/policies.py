@@ -1,0 +1,97 @@
+"""Policy use cases: describe, download and replay a stored policy.
+
+A policy is only ever loaded from our own store, after its sha256 is checked; the API
+never accepts a zip from outside (loading one would unpickle it).
+"""
+
+from __future__ import annotations
+
+import tempfile
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from services.context import ServiceContext
+from services.planning import parse_problem, reference_path_result
+from services.policy_store import PolicyInfo
+from services.training import planned_view
+from tcfpp_core.exceptions import InfeasibleGoal
+
+__all__ = ["download_policy", "get_policy", "policy_view", "rollout_policy"]
+
+
+def policy_view(info: PolicyInfo) -> dict[str, Any]:
+    """The JSON form of a stored policy (the API's ``Policy``)."""
+    meta = info.metadata
+    return {
+        "id": info.id,
+        "job_id": info.job_id,
+        "sha256": info.sha256,
+        "size_bytes": info.size_bytes,
+        "created_at": datetime.fromtimestamp(info.created_at, UTC).isoformat(),
+        "format": meta.get("format"),
+        "algorithm": meta.get("algorithm"),
+        "problem_hash": meta.get("problem_hash"),
+        "training": meta.get("training"),
+        "seed": meta.get("seed"),
+        "timesteps": meta.get("timesteps"),
+        "reference_path": meta.get("reference_path"),
+        "versions": meta.get("versions"),
+        "links": {
+            "self": f"/v1/policies/{info.id}",
+            "download": f"/v1/policies/{info.id}/download",
+            "rollout": f"/v1/policies/{info.id}/rollout",
+            "job": f"/v1/training-jobs/{info.job_id}",
+        },
+    }
+
+
+def get_policy(ctx: ServiceContext, *, tenant: str, policy_id: str) -> dict[str, Any]:
+    """One policy's description; ``NotFound`` for an unknown id or another tenant's."""
+    return policy_view(ctx.policies.info(policy_id, tenant))
+
+
+def download_policy(ctx: ServiceContext, *, tenant: str, policy_id: str) -> tuple[bytes, str]:
+    """The stable-baselines3 zip and its sha256 (checked)."""
+    info, data = ctx.policies.data(policy_id, tenant)
+    return data, info.sha256
+
+
+def rollout_policy(
+    ctx: ServiceContext,
+    *,
+    tenant: str,
+    policy_id: str,
+    problem_data: dict[str, Any] | None,
+) -> dict[str, Any]:
+    """Replay a policy greedily: the planned path, reached_goal and its tracking metrics.
+
+    Without ``problem_data`` the policy replays the problem it was trained on, with its
+    reference path. With one (say, the same map from another start), the reference path
+    is planned for it first.
+    """
+    from tcfpp_core.learning.rollout import plan_with_policy
+
+    info, data = ctx.policies.data(policy_id, tenant)
+    if problem_data is None:
+        problem = parse_problem(info.metadata["problem"], max_obstacles=ctx.settings.max_obstacles)
+        reference = [(float(p[0]), float(p[1])) for p in info.metadata["reference_path"]]
+    else:
+        problem = parse_problem(
+            problem_data, max_obstacles=ctx.settings.max_obstacles, where="problem"
+        )
+        ref = reference_path_result(problem)
+        if not ref.feasible or ref.reference_path is None:
+            raise InfeasibleGoal(
+                "the goal is unreachable with this cable placement and length", "problem.goal"
+            )
+        reference = list(ref.reference_path)
+    with tempfile.TemporaryDirectory(prefix="tcfpp-rollout-") as tmp:
+        path = Path(tmp) / "policy.zip"
+        path.write_bytes(data)
+        planned = plan_with_policy(path, problem, reference)
+    return {
+        "policy_id": info.id,
+        "reference_path": [list(p) for p in reference],
+        **planned_view(problem, planned),
+    }

@@ -1,0 +1,245 @@
+"""Summaries of the experiment CSV: Table 2 beside the paper's, the issue's targets, Fig. 6.
+
+matplotlib is imported inside :func:`plot_fig6` only (the core never imports it at module
+level).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from tcfpp_core.experiment.cases import (
+    GROUP_TITLES,
+    GROUPS,
+    METHOD_TITLES,
+    METHODS,
+    PAPER_TABLE2,
+    PAPER_TABLE3,
+)
+
+__all__ = [
+    "check_targets",
+    "group_means",
+    "plot_fig6",
+    "table2_markdown",
+    "table3_markdown",
+]
+
+
+def _f(row: dict[str, str], name: str) -> float | None:
+    v = row.get(name, "")
+    try:
+        out = float(v)
+    except (TypeError, ValueError):
+        return None
+    return out if math.isfinite(out) else None
+
+
+def _truthy(v: str | None) -> bool:
+    return str(v).strip().lower() in ("true", "1", "yes")
+
+
+def _ok(rows: Sequence[dict[str, str]], variant: str) -> list[dict[str, str]]:
+    return [r for r in rows if r.get("variant") == variant and not r.get("error")]
+
+
+def group_means(
+    rows: Sequence[dict[str, str]], variant: str = "default"
+) -> dict[str, dict[str, dict[str, Any]]]:
+    """group -> method -> {L_path, N_co, N_cr (means), n (rows), reached (TCFPP goal rate)}.
+
+    Means are over every finished run of the group, including TCFPP runs whose policy
+    did not reach the goal (their metrics are those of the partial path); ``reached`` says
+    how many did.
+    """
+    out: dict[str, dict[str, dict[str, Any]]] = {}
+    ok = _ok(rows, variant)
+    for group in GROUPS:
+        out[group] = {}
+        for method in METHODS:
+            sel = [r for r in ok if r.get("group") == group and r.get("method") == method]
+            stats: dict[str, Any] = {"n": len(sel)}
+            for name in ("L_path", "N_co", "N_cr"):
+                vals = [v for v in (_f(r, name) for r in sel) if v is not None]
+                stats[name] = sum(vals) / len(vals) if vals else None
+            if method == "tcfpp":
+                stats["reached"] = sum(_truthy(r.get("planned_reached_goal")) for r in sel)
+            stats["tracked"] = sum(_truthy(r.get("tracking_reached_goal")) for r in sel)
+            out[group][method] = stats
+    return out
+
+
+def _cell(v: float | None, digits: int = 2) -> str:
+    return "–" if v is None else f"{v:.{digits}f}"
+
+
+def table2_markdown(rows: Sequence[dict[str, str]], variant: str = "default") -> str:
+    """Table 2 of means, ours above the paper's (``ours / paper``) for each group."""
+    means = group_means(rows, variant)
+    lines = []
+    head = "| Method | " + " | ".join(
+        f"{GROUP_TITLES[g]} L_path | N_co | N_cr | runs" for g in GROUPS
+    )
+    lines.append(head + " |")
+    lines.append("|---" * (1 + 4 * len(GROUPS)) + "|")
+    for method in METHODS:
+        cells = [METHOD_TITLES[method]]
+        for group in GROUPS:
+            st = means[group][method]
+            paper = PAPER_TABLE2[group][method]
+            for i, name in enumerate(("L_path", "N_co", "N_cr")):
+                cells.append(f"{_cell(st[name])} ({paper[i]:g})")
+            runs = str(st["n"])
+            if method == "tcfpp":
+                runs = f"{st['n']} ({st.get('reached', 0)} reached)"
+            cells.append(runs)
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def table3_markdown(rows: Sequence[dict[str, str]], group: str = "s2-dots") -> str:
+    """Table 3: TCFPP on one group for p_cr in {1.0, 0.5, 0.0} (ours, paper in brackets)."""
+    lines = [
+        "| p_cr | success | L_path | N_co | N_cr |",
+        "|---|---|---|---|---|",
+    ]
+    for pcr, variant in ((1.0, "pcr-1.0"), (0.5, "default"), (0.0, "pcr-0.0")):
+        st = group_means(rows, variant)[group]["tcfpp"]
+        paper = PAPER_TABLE3[pcr]
+        succ = f"{st.get('reached', 0)}/{st['n']}" if st["n"] else "–"
+        lines.append(
+            f"| {pcr:g} | {succ} ({paper[0]}) | {_cell(st['L_path'])} ({paper[1]:g}) | "
+            f"{_cell(st['N_co'])} ({paper[2]:g}) | {_cell(st['N_cr'])} ({paper[3]:g}) |"
+        )
+    return "\n".join(lines)
+
+
+def check_targets(rows: Sequence[dict[str, str]], variant: str = "default") -> list[str]:
+    """The issue's four targets, each as a line ``PASS|FAIL|N/A: ...``."""
+    means = group_means(rows, variant)
+    out = []
+    for group in GROUPS:
+        t, d = means[group]["tcfpp"], means[group]["dijkstra"]
+        if t["N_co"] is None or d["N_co"] is None:
+            out.append(f"N/A: {GROUP_TITLES[group]}: TCFPP N_co < Dijkstra N_co (no runs)")
+            continue
+        verdict = "PASS" if t["N_co"] < d["N_co"] else "FAIL"
+        out.append(
+            f"{verdict}: {GROUP_TITLES[group]}: TCFPP N_co {t['N_co']:.2f} < "
+            f"Dijkstra N_co {d['N_co']:.2f}"
+        )
+    ratios = []
+    for group in GROUPS:
+        t, d = means[group]["tcfpp"], means[group]["dijkstra"]
+        if t["L_path"] and d["L_path"]:
+            ratios.append(t["L_path"] / d["L_path"])
+    if ratios:
+        r = sum(ratios) / len(ratios)
+        out.append(
+            f"{'PASS' if r <= 1.3 else 'FAIL'}: TCFPP path {100 * (r - 1):+.1f}% vs Dijkstra "
+            f"on average over {len(ratios)} groups (target ≤ +30%)"
+        )
+    s1 = [
+        r
+        for r in _ok(rows, variant)
+        if r.get("method") == "tcfpp" and r.get("group", "").startswith("s1")
+    ]
+    if s1:
+        ncr = [v for v in (_f(r, "N_cr") for r in s1) if v is not None]
+        bad = sum(1 for v in ncr if v > 0)
+        out.append(
+            f"{'PASS' if bad == 0 else 'FAIL'}: no N_cr for TCFPP in Scenario 1 "
+            f"({bad} of {len(ncr)} runs with N_cr > 0)"
+        )
+    tc = [r for r in _ok(rows, variant) if r.get("method") == "tcfpp"]
+    if tc:
+        reached = sum(_truthy(r.get("planned_reached_goal")) for r in tc)
+        frac = reached / len(tc)
+        out.append(
+            f"{'PASS' if frac >= 0.9 else 'FAIL'}: goal reached in {reached}/{len(tc)} "
+            f"TCFPP runs ({100 * frac:.0f}%, target ≥ 90%)"
+        )
+    return out
+
+
+def plot_fig6(
+    rows: Sequence[dict[str, str]],
+    results_dir: Path,
+    img_dir: Path,
+    *,
+    variant: str = "default",
+    seed: int | None = None,
+) -> list[Path]:
+    """Fig. 6-style figures, one PNG per group: each map with the three paths.
+
+    Green: Homotopic Dijkstra, blue: Homotopic Voronoi, red: TCFPP (as the paper), dashed
+    grey: the reference path; the deployed cable of Scenario 2 in black.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Polygon as MplPolygon
+
+    from tcfpp_core.maps import load_problem
+
+    colours = {"dijkstra": "tab:green", "voronoi": "tab:blue", "tcfpp": "tab:red"}
+    keys: dict[str, str] = {}
+    for r in rows:
+        if r.get("variant") != variant or r.get("method") != "tcfpp" or r.get("error"):
+            continue
+        if seed is not None and str(seed) != r.get("seed"):
+            continue
+        keys.setdefault(r["map"], r["key"])
+    written = []
+    img_dir.mkdir(parents=True, exist_ok=True)
+    for group, names in GROUPS.items():
+        fig, axes = plt.subplots(1, len(names), figsize=(4 * len(names), 4.3))
+        for ax, name in zip(axes, names, strict=True):
+            ax.set_aspect("equal")
+            ax.set_xticks([])
+            ax.set_yticks([])
+            ax.set_title(name, fontsize=10)
+            try:
+                problem = load_problem(name)
+            except Exception:
+                ax.text(0.5, 0.5, "map missing", ha="center", transform=ax.transAxes)
+                continue
+            ax.set_xlim(0, problem.map.width)
+            ax.set_ylim(0, problem.map.height)
+            for shape in problem.map.shapes:
+                ax.add_patch(
+                    MplPolygon(list(shape.exterior.coords), closed=True, fc="0.6", ec="0.3")
+                )
+            if problem.cable.nodes is not None:
+                cx, cy = zip(*problem.cable.nodes, strict=True)
+                ax.plot(cx, cy, color="k", lw=1.0, alpha=0.7)
+            ax.plot(*problem.cable.base, "s", color="tab:green", ms=6)
+            ax.plot(*problem.start.xy, "o", color="tab:blue", ms=7)
+            ax.plot(*problem.goal.xy, "*", color="tab:red", ms=12)
+            key = keys.get(name)
+            rec_path = results_dir / "paths" / f"{key}.json" if key else None
+            if rec_path is None or not rec_path.exists():
+                ax.text(0.5, 0.02, "not run yet", ha="center", transform=ax.transAxes)
+                continue
+            rec = json.loads(rec_path.read_text(encoding="utf-8"))
+            ref = rec.get("reference_path")
+            if ref:
+                rx, ry = zip(*ref, strict=True)
+                ax.plot(rx, ry, "--", color="0.4", lw=1.0)
+            for method in ("dijkstra", "voronoi", "tcfpp"):
+                pts = rec.get("paths", {}).get(method)
+                if pts:
+                    px, py = zip(*pts, strict=True)
+                    ax.plot(px, py, color=colours[method], lw=1.8)
+        fig.suptitle(f"{GROUP_TITLES[group]} — green: Dijkstra, blue: Voronoi, red: TCFPP")
+        fig.tight_layout()
+        out = img_dir / f"fig6-{group}.png"
+        fig.savefig(out, dpi=80)
+        plt.close(fig)
+        written.append(out)
+    return written

@@ -1,0 +1,316 @@
+"""H-augmented graph search: shortest paths of every homotopy class, in order of length.
+
+Bhattacharya, Kumar & Likhachev (2012) search a graph whose states are pairs
+``(vertex, h-signature of the path so far)``. Over the reduced visibility graph of the
+configuration space (:mod:`tcfpp_core.homotopy.visibility`), with the edges' words
+precomputed, an A* search on these states with the admissible, consistent heuristic
+``|vertex - goal|`` pops goal states in non-decreasing path length, and the first pop of
+``(goal, h)`` is the shortest path of class ``h`` in the graph, which is the shortest
+path of that class in the (polygonal) configuration space, since a taut path bends only
+at reflex free-space vertices.
+
+Completeness within a bound ``B``: every class whose shortest path is ``<= B`` is
+yielded, because states are pruned only when ``g + |v - goal| > B`` (a lower bound on
+any completion). Transitions that are not taut (the path does not wrap the obstacle
+corner it turns at) are skipped: the tightened path is shorter, in the same class and
+in the graph, so no class's shortest path is lost (Lozano-Pérez & Wesley 1979).
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from tcfpp_core._types import HSignature, Point, Polyline
+from tcfpp_core.exceptions import NoPath
+from tcfpp_core.homotopy.signature import invert, segment_words
+from tcfpp_core.homotopy.visibility import (
+    DEFAULT_QUAD_SEGS,
+    Edge,
+    Terminal,
+    VisibilityGraph,
+    visibility_graph,
+)
+from tcfpp_core.problem import WorldMap
+
+__all__ = [
+    "DEFAULT_MAX_EXPANSIONS",
+    "ClassEnumerator",
+    "ClassPath",
+    "enumerate_classes",
+    "shortest_path_in_class",
+]
+
+DEFAULT_MAX_EXPANSIONS = 100_000
+"""Search budget: most (vertex, signature) states expanded by one enumeration (about
+20 000 expansions per second on one core, so a worst case of a few seconds)."""
+
+_TAUT_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class ClassPath:
+    """The shortest path found for one homotopy class.
+
+    Attributes:
+        h_signature: the reduced h-signature of ``path``.
+        path: the path, start first, goal last [m].
+        length: its length [m].
+    """
+
+    h_signature: HSignature
+    path: Polyline
+    length: float
+
+
+def _join(h: HSignature, w: HSignature) -> HSignature:
+    """``h ◇ w`` for reduced words (only the junction cancels)."""
+    if not w:
+        return h
+    lh, lw = len(h), len(w)
+    i = 0
+    while i < lh and i < lw and h[lh - 1 - i] == -w[i]:
+        i += 1
+    if i == 0:
+        return h + w
+    return h[: lh - i] + w[i:]
+
+
+class ClassEnumerator(Iterator[ClassPath]):
+    """Lazy iterator over the classes of start→goal paths, shortest first.
+
+    Attributes:
+        expansions: states expanded so far.
+        budget_exhausted: the search stopped on ``max_expansions`` (classes within the
+            bound may then be missing); ``False`` when it ended because every state within
+            the bound was expanded.
+    """
+
+    def __init__(
+        self,
+        graph: VisibilityGraph,
+        start: Point,
+        goal: Point,
+        *,
+        bound: float = math.inf,
+        max_expansions: int = DEFAULT_MAX_EXPANSIONS,
+    ) -> None:
+        ts = graph.terminal(start)
+        if ts is None:
+            raise NoPath("the start is not in the free space", "start")
+        tg = graph.terminal(goal)
+        if tg is None:
+            raise NoPath("the goal is not in the free space", "goal")
+        if ts.component != tg.component:
+            raise NoPath(
+                "start and goal are not connected: no collision-free path joins them", "goal"
+            )
+        self.graph = graph
+        self.bound = float(bound)
+        self.max_expansions = int(max_expansions)
+        self.expansions = 0
+        self.budget_exhausted = False
+        self._start = ts
+        self._goal = tg
+        self._tail = invert(tg.lead_word)  # word of entry_goal -> goal
+        n = graph.n_vertices
+        self._s, self._t = n, n + 1
+        pts = (
+            np.vstack((graph.vertices, [ts.entry], [tg.entry]))
+            if n
+            else np.array([ts.entry, tg.entry], dtype=np.float64)
+        )
+        self._pts = pts
+        gx, gy = tg.entry
+        self._h = np.hypot(pts[:, 0] - gx, pts[:, 1] - gy).tolist()
+        self._wedge = graph.wedge
+        self._extra: dict[int, list[Edge]] = {}
+        self._term_adj: dict[int, list[Edge]] = {self._s: [], self._t: []}
+        self._attach(ts, self._s)
+        self._attach(tg, self._t)
+        if graph.visible(np.array([ts.entry]), np.array([tg.entry]))[0]:
+            w = segment_words(np.array([ts.entry]), np.array([tg.entry]), graph.anchors)[0]
+            ln = math.dist(ts.entry, tg.entry)
+            ux, uy = self._unit(ts.entry, tg.entry)
+            self._term_adj[self._s].append((self._t, ln, w, ux, uy))
+            self._term_adj[self._t].append((self._s, ln, invert(w), -ux, -uy))
+        self._adj = graph.adjacency
+        self._closed: set[tuple[int, HSignature]] = set()
+        self._counter = 0
+        # heap entries: (f, g, counter, node, h, incoming unit dir, parent record)
+        self._heap: list[
+            tuple[
+                float,
+                float,
+                int,
+                int,
+                HSignature,
+                tuple[float, float] | None,
+                tuple[object, ...] | None,
+            ]
+        ] = []
+        h0 = ts.lead_word
+        heapq.heappush(self._heap, (self._h[self._s], 0.0, 0, self._s, h0, None, None))
+
+    @staticmethod
+    def _unit(a: Point, b: Point) -> tuple[float, float]:
+        d = math.dist(a, b)
+        if d == 0.0:
+            return (0.0, 0.0)
+        return ((b[0] - a[0]) / d, (b[1] - a[1]) / d)
+
+    def _attach(self, term: Terminal, node: int) -> None:
+        for v, ln, w in zip(term.nbrs, term.lengths, term.words, strict=True):
+            ux, uy = self._unit(term.entry, tuple(self.graph.vertices[v]))
+            self._term_adj[node].append((v, ln, w, ux, uy))
+            self._extra.setdefault(v, []).append((node, ln, invert(w), -ux, -uy))
+
+    def _edges(self, node: int) -> Sequence[Edge]:
+        if node >= self.graph.n_vertices:
+            return self._term_adj[node]
+        extra = self._extra.get(node)
+        return [*self._adj[node], *extra] if extra else self._adj[node]
+
+    def _path(self, record: tuple[object, ...] | None) -> list[Point]:
+        pts: list[Point] = []
+        while record is not None:
+            node = record[0]
+            assert isinstance(node, int)
+            p = self._pts[node]
+            pts.append((float(p[0]), float(p[1])))
+            parent = record[1]
+            record = parent if isinstance(parent, tuple) else None
+        pts.reverse()
+        return pts
+
+    def __iter__(self) -> ClassEnumerator:
+        return self
+
+    def __next__(self) -> ClassPath:
+        heap = self._heap
+        closed = self._closed
+        hh = self._h
+        bound = self.bound
+        n = self.graph.n_vertices
+        wedge = self._wedge
+        t_node = self._t
+        while heap:
+            if self.expansions >= self.max_expansions:
+                self.budget_exhausted = True
+                heap.clear()
+                break
+            _f, g, _, node, h, din, parent = heapq.heappop(heap)
+            key = (node, h)
+            if key in closed:
+                continue
+            closed.add(key)
+            self.expansions += 1
+            record = (node, parent)
+            is_vertex = node < n
+            if is_vertex and din is not None:
+                wx, wy = wedge[node]
+                c_in = din[0] * wy - din[1] * wx
+            else:
+                c_in = 0.0
+            for v, ln, w, dx, dy in self._edges(node):
+                if is_vertex and din is not None:
+                    turn = din[0] * dy - din[1] * dx
+                    if turn > _TAUT_TOL or turn < -_TAUT_TOL:
+                        # Taut only if the corner's wedge is inside the turn, on the same
+                        # side of the incoming and the outgoing segment.
+                        wx, wy = wedge[node]
+                        c_out = dx * wy - dy * wx
+                        if turn * c_in < -_TAUT_TOL or turn * c_out < -_TAUT_TOL:
+                            continue
+                g2 = g + ln
+                f2 = g2 + hh[v]
+                if f2 > bound:
+                    continue
+                h2 = _join(h, w)
+                if (v, h2) in closed:
+                    continue
+                self._counter += 1
+                heapq.heappush(heap, (f2, g2, self._counter, v, h2, (dx, dy), record))
+            if node == t_node:
+                pts = self._path(record)
+                if self._start.entry != self._start.point:
+                    pts.insert(0, self._start.point)
+                if self._goal.entry != self._goal.point:
+                    pts.append(self._goal.point)
+                length = sum(math.dist(a, b) for a, b in itertools.pairwise(pts))
+                return ClassPath(_join(h, self._tail), tuple(pts), length)
+        raise StopIteration
+
+
+def enumerate_classes(
+    wmap: WorldMap,
+    radius: float,
+    start: Point,
+    goal: Point,
+    *,
+    bound: float = math.inf,
+    quad_segs: int = DEFAULT_QUAD_SEGS,
+    max_expansions: int = DEFAULT_MAX_EXPANSIONS,
+) -> ClassEnumerator:
+    """Homotopy classes of start→goal paths of a disc, each with its shortest path.
+
+    The default enumeration of Algorithm 1: complete up to ``bound`` (every class whose
+    shortest path in the polygonal configuration space is ``<= bound`` is yielded),
+    lazily, in non-decreasing length. Lengths exceed the exact disc's by at most
+    ``(circumradius - radius) * total turning`` (see
+    :mod:`tcfpp_core.homotopy.visibility`).
+
+    Args:
+        wmap: the map.
+        radius: disc radius [m] (robot radius; 0 for the cable).
+        start: first point [m].
+        goal: last point [m].
+        bound: longest path of interest [m].
+        quad_segs: disc approximation (``q`` edges per quarter circle).
+        max_expansions: search budget; see :attr:`ClassEnumerator.budget_exhausted`.
+
+    Raises:
+        NoPath: start or goal is blocked, or they are not connected.
+    """
+    graph = visibility_graph(wmap, radius, quad_segs)
+    return ClassEnumerator(graph, start, goal, bound=bound, max_expansions=max_expansions)
+
+
+def shortest_path_in_class(
+    wmap: WorldMap,
+    radius: float,
+    start: Point,
+    goal: Point,
+    h_signature: HSignature,
+    *,
+    bound: float = math.inf,
+    quad_segs: int = DEFAULT_QUAD_SEGS,
+    max_expansions: int = DEFAULT_MAX_EXPANSIONS,
+) -> Polyline:
+    """The shortest start→goal path of a disc of ``radius`` [m] in class ``h_signature``.
+
+    Raises:
+        NoPath: no path of that class within ``bound`` and the search budget (a class
+            that is not realisable, e.g. through a gap too narrow for the disc, is never
+            found), or start and goal are not connected.
+    """
+    target = tuple(int(x) for x in h_signature)
+    it = enumerate_classes(
+        wmap,
+        radius,
+        start,
+        goal,
+        bound=bound,
+        quad_segs=quad_segs,
+        max_expansions=max_expansions,
+    )
+    for cp in it:
+        if cp.h_signature == target:
+            return cp.path
+    why = "the search budget ran out" if it.budget_exhausted else f"within {bound:g} m"
+    raise NoPath(f"no path of class {list(target)} found ({why})", "h_signature")

@@ -1,0 +1,446 @@
+"""The reference path (paper §4.2, Algorithm 2): shortest start→goal path whose cable fits.
+
+For start→goal candidates in order of length, the class of the cable once the robot has
+reached the goal is ``h(current cable) ◇ h(candidate)``; the cable needed is the length
+of the shortest base→goal path of that class (the taut cable). The first candidate whose
+required length is below ``cable.length`` is the reference path.
+
+Cable clearance (our choice, see ``docs/homotopy.md``): the cable is thin and wraps tight
+on the raw obstacles, so the taut cable is a shortest path of a point (``radius = 0``) on
+the raw obstacles, in the map box. The robot's candidates keep the robot's clearance.
+
+Completeness of the default method. Let ``T`` be the taut length of the current cable
+(shortest base→start path of its class) and ``L`` the cable length. If class ``h`` is
+feasible, its cable class ``g = h(c) ◇ h`` has a taut path shorter than ``L``, and the
+reversed taut current cable followed by that taut path is a thin start→goal path of
+class ``h`` shorter than ``T + L``. So:
+
+1. the robot's classes are enumerated in order of length up to ``B = T + L + margin``;
+   the first feasible one is the answer (exactly Algorithm 2 over a complete list);
+2. if none is, the thin start→goal classes shorter than ``T + L`` (a finite, complete
+   list) are checked: if none of them is feasible, no robot path of any length can be
+   (``proof: "exhaustive"``);
+3. otherwise those classes (feasible for the cable, not driven within ``B``) are looked
+   for among longer robot paths with a fifth of the budget; a class found is the answer,
+   else ``proof: "bounded"`` lists them (they are typically not drivable at all: a
+   gap the cable passes but the robot does not).
+
+The required length of a candidate of robot length ``l`` is at most ``T + l`` (the
+robot's path is also a cable path), so each cable look-up has a finite bound too.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from tcfpp_core._types import HSignature, Point, Polyline
+from tcfpp_core.exceptions import InvalidOption, NoPath
+from tcfpp_core.homotopy.defaults import DEFAULT_GRID_RESOLUTION, DEFAULT_K
+from tcfpp_core.homotopy.hsearch import (
+    DEFAULT_MAX_EXPANSIONS,
+    ClassEnumerator,
+    shortest_path_in_class,
+)
+from tcfpp_core.homotopy.signature import concat, h_signature
+from tcfpp_core.homotopy.visibility import DEFAULT_QUAD_SEGS, visibility_graph
+from tcfpp_core.problem import Problem
+
+__all__ = [
+    "INFEASIBLE_MESSAGE",
+    "METHODS",
+    "Candidate",
+    "HomotopyParams",
+    "ReferencePathResult",
+    "compute_reference_path",
+]
+
+METHODS = ("default", "yen")
+"""Enumeration methods: the complete H-augmented search, or the paper's Algorithm 1."""
+
+_LATE_BUDGET_DIVISOR = 5
+"""The search for a robot path beyond the bound gets this fraction of the budget."""
+
+INFEASIBLE_MESSAGE = (
+    "The goal is unreachable with this cable placement and length: no homotopy class of "
+    "start-to-goal paths keeps the taut cable shorter than {length:g} m. "
+    "Please redefine the goal."
+)
+"""The paper's advice (§4.2) when no candidate is feasible."""
+
+
+@dataclass(frozen=True)
+class HomotopyParams:
+    """Parameters of the reference-path computation.
+
+    Attributes:
+        method: ``"default"`` (H-augmented visibility-graph search, complete within a
+            length bound) or ``"yen"`` (the paper's Algorithm 1).
+        k: paths per Yen run, ``method="yen"`` only (paper §4.1: 120).
+        grid_resolution: configuration-space grid cell [m], ``method="yen"`` only.
+        quad_segs: disc approximation of the default method, ``q`` polygon edges per
+            quarter circle; path lengths exceed the exact disc's by at most
+            ``r (1 / cos(pi / 4q) - 1)`` per radian of turning (0.0098 m/rad at q=4,
+            r=0.5 m).
+        bound_margin: added to ``taut(current cable) + cable.length`` to bound the robot
+            enumeration [m] (default method; see the module docstring).
+        max_expansions: search budget per enumeration, in (vertex, signature) states.
+        max_candidates: most candidates examined before giving up (``complete: false``).
+    """
+
+    method: str = "default"
+    k: int = DEFAULT_K
+    grid_resolution: float = DEFAULT_GRID_RESOLUTION
+    quad_segs: int = DEFAULT_QUAD_SEGS
+    bound_margin: float = 1.0
+    max_expansions: int = DEFAULT_MAX_EXPANSIONS
+    max_candidates: int = 500
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise InvalidOption(f"must be one of {list(METHODS)}, got {self.method!r}", "method")
+        for name, lo, hi in (
+            ("k", 1, 100_000),
+            ("quad_segs", 1, 64),
+            ("max_expansions", 1, 10**8),
+            ("max_candidates", 1, 10**6),
+        ):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+                raise InvalidOption(f"must be an integer in [{lo}, {hi}], got {v!r}", name)
+        res = self.grid_resolution
+        if not isinstance(res, int | float) or not math.isfinite(res) or res <= 0:
+            raise InvalidOption("must be a positive finite number [m]", "grid_resolution")
+        m = self.bound_margin
+        if not isinstance(m, int | float) or not math.isfinite(m) or m < 0:
+            raise InvalidOption("must be a non-negative finite number [m]", "bound_margin")
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One examined start→goal class (a row of Algorithm 2's loop).
+
+    Attributes:
+        h_signature: class of the start→goal path.
+        length: its shortest path's length [m].
+        cable_h_signature: class of the cable at the goal, ``h(c_cur) ◇ h_signature``.
+        required_cable_length: taut length of that cable [m]; ``None`` when the method
+            found no base→goal path of that class (Yen only).
+        feasible: ``required_cable_length < cable.length``.
+        path: the candidate path [m] (not serialised).
+    """
+
+    h_signature: HSignature
+    length: float
+    cable_h_signature: HSignature
+    required_cable_length: float | None
+    feasible: bool
+    path: Polyline = field(repr=False, compare=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The candidate as in the response JSON."""
+        return {
+            "h_signature": list(self.h_signature),
+            "length": self.length,
+            "cable_h_signature": list(self.cable_h_signature),
+            "required_cable_length": self.required_cable_length,
+            "feasible": self.feasible,
+        }
+
+
+@dataclass(frozen=True)
+class ReferencePathResult:
+    """The answer of Algorithm 2.
+
+    Attributes:
+        feasible: a feasible class was found.
+        method: the enumeration method used.
+        reference_path: the chosen path, start first, goal last [m], or ``None``.
+        length: its length [m], or ``None``.
+        h_signature: its class, or ``None``.
+        cable_h_signature: class of the cable at the goal when following it, or ``None``.
+        required_cable_length: taut length of that cable [m], or ``None``.
+        cable_length: ``cable.length`` [m].
+        current_cable_h_signature: class of the current cable (base→start).
+        current_cable_taut_length: taut length of the current cable [m] (default method).
+        candidates: every examined candidate, in order of length.
+        message: ``None``, or the advice when infeasible.
+        complete: the search covered every class within ``search_bound`` (default) or
+            every path Yen returned (yen); ``False`` when a budget ran out.
+        search_bound: the robot enumeration's length bound [m] (default method).
+        proof: when infeasible (default method): ``"exhaustive"`` if no class is feasible
+            even for a thin path (then no robot path can be feasible, whatever its
+            length), ``"bounded"`` if some classes are feasible for a thin path but the
+            robot has no path of them within ``search_bound`` (listed in
+            ``thin_only_classes``); ``None`` otherwise.
+        thin_only_classes: those classes.
+    """
+
+    feasible: bool
+    method: str
+    reference_path: Polyline | None
+    length: float | None
+    h_signature: HSignature | None
+    cable_h_signature: HSignature | None
+    required_cable_length: float | None
+    cable_length: float
+    current_cable_h_signature: HSignature
+    current_cable_taut_length: float | None
+    candidates: tuple[Candidate, ...]
+    message: str | None
+    complete: bool
+    search_bound: float | None
+    proof: str | None = None
+    thin_only_classes: tuple[HSignature, ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        """The response JSON of ``tcfpp reference-path`` / ``POST /v1/reference-paths``."""
+        return {
+            "feasible": self.feasible,
+            "method": self.method,
+            "reference_path": (
+                None if self.reference_path is None else [list(p) for p in self.reference_path]
+            ),
+            "length": self.length,
+            "h_signature": None if self.h_signature is None else list(self.h_signature),
+            "cable": {
+                "h_signature": (
+                    None if self.cable_h_signature is None else list(self.cable_h_signature)
+                ),
+                "required_length": self.required_cable_length,
+                "length": self.cable_length,
+                "current_h_signature": list(self.current_cable_h_signature),
+                "current_taut_length": self.current_cable_taut_length,
+            },
+            "candidates": [c.to_dict() for c in self.candidates],
+            "message": self.message,
+            "complete": self.complete,
+            "search_bound": self.search_bound,
+            "proof": self.proof,
+            "thin_only_classes": [list(h) for h in self.thin_only_classes],
+        }
+
+
+def _current_cable(problem: Problem) -> tuple[Point, ...]:
+    """The cable base→robot, closed to the robot's centre (the attachment point lies in
+    the robot's clear disc, so the closing segment crosses no obstacle)."""
+    pts = problem.cable_polyline
+    start = problem.start.xy
+    return pts if pts[-1] == start else (*pts, start)
+
+
+class _CableLengths:
+    """Taut base→goal cable length per class, from one lazily advanced search."""
+
+    def __init__(self, it: ClassEnumerator) -> None:
+        self._it = it
+        self._found: dict[HSignature, float] = {}
+        self._last = 0.0
+        self._done = False
+
+    @property
+    def budget_exhausted(self) -> bool:
+        """The underlying search stopped on its budget."""
+        return self._it.budget_exhausted
+
+    def required(self, g: HSignature, cap: float) -> float | None:
+        while g not in self._found:
+            if self._done or self._last > cap:
+                return None
+            try:
+                cp = next(self._it)
+            except StopIteration:
+                self._done = True
+                return None
+            self._found.setdefault(cp.h_signature, cp.length)
+            self._last = cp.length
+        return self._found[g]
+
+
+def _result(
+    problem: Problem,
+    method: str,
+    h_c: HSignature,
+    taut: float | None,
+    cands: list[Candidate],
+    complete: bool,
+    bound: float | None,
+) -> ReferencePathResult:
+    chosen = next((c for c in cands if c.feasible), None)
+    length = problem.cable.length
+    if chosen is None:
+        return ReferencePathResult(
+            feasible=False,
+            method=method,
+            reference_path=None,
+            length=None,
+            h_signature=None,
+            cable_h_signature=None,
+            required_cable_length=None,
+            cable_length=length,
+            current_cable_h_signature=h_c,
+            current_cable_taut_length=taut,
+            candidates=tuple(cands),
+            message=INFEASIBLE_MESSAGE.format(length=length),
+            complete=complete,
+            search_bound=bound,
+        )
+    return ReferencePathResult(
+        feasible=True,
+        method=method,
+        reference_path=chosen.path,
+        length=chosen.length,
+        h_signature=chosen.h_signature,
+        cable_h_signature=chosen.cable_h_signature,
+        required_cable_length=chosen.required_cable_length,
+        cable_length=length,
+        current_cable_h_signature=h_c,
+        current_cable_taut_length=taut,
+        candidates=tuple(cands),
+        message=None,
+        complete=complete,
+        search_bound=bound,
+    )
+
+
+def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
+    wmap = problem.map
+    start, goal, base = problem.start.xy, problem.goal.xy, problem.cable.base
+    radius = problem.robot.radius
+    cable = _current_cable(problem)
+    h_c = h_signature(cable, wmap.anchors)
+    budget = params.max_expansions
+    robot_graph = visibility_graph(wmap, radius, params.quad_segs)
+    cable_graph = visibility_graph(wmap, 0.0, params.quad_segs)
+    try:
+        taut_path = shortest_path_in_class(wmap, 0.0, base, start, h_c, max_expansions=budget)
+    except NoPath as exc:  # pragma: no cover - the cable itself realises its class
+        raise NoPath(f"the current cable's class has no taut path: {exc.message}", "cable") from exc
+    taut = sum(math.dist(a, b) for a, b in itertools.pairwise(taut_path))
+    bound = taut + problem.cable.length + params.bound_margin
+    robot_it = ClassEnumerator(robot_graph, start, goal, bound=bound, max_expansions=budget)
+    cable_lengths = _CableLengths(
+        ClassEnumerator(cable_graph, base, goal, bound=taut + bound + 1e-6, max_expansions=budget)
+    )
+    cands: list[Candidate] = []
+    complete = True
+    for cp in robot_it:
+        g = concat(h_c, cp.h_signature)
+        req = cable_lengths.required(g, cap=taut + cp.length + 1e-6)
+        feasible = req is not None and req < problem.cable.length
+        cands.append(Candidate(cp.h_signature, cp.length, g, req, feasible, cp.path))
+        if feasible:
+            break
+        if len(cands) >= params.max_candidates:
+            complete = False
+            break
+    else:
+        complete = not robot_it.budget_exhausted
+    # A cable search that ran out of budget may have left a required length unknown.
+    complete = complete and not cable_lengths.budget_exhausted
+    if not cands and complete:
+        # Nothing within the bound: still report the shortest class, for the operator.
+        first = next(ClassEnumerator(robot_graph, start, goal, max_expansions=budget), None)
+        if first is not None:
+            g = concat(h_c, first.h_signature)
+            req = _CableLengths(
+                ClassEnumerator(
+                    cable_graph,
+                    base,
+                    goal,
+                    bound=taut + first.length + 1e-6,
+                    max_expansions=budget,
+                )
+            ).required(g, cap=math.inf)
+            ok = req is not None and req < problem.cable.length
+            cands.append(Candidate(first.h_signature, first.length, g, req, ok, first.path))
+    result = _result(problem, "default", h_c, taut, cands, complete, bound)
+    if result.feasible or not complete:
+        return result
+    # Certificate: every feasible class has a thin start->goal path shorter than
+    # taut + L (the taut current cable reversed, then the taut cable to the goal).
+    thin = ClassEnumerator(
+        cable_graph, start, goal, bound=taut + problem.cable.length, max_expansions=budget
+    )
+    thin_only: list[HSignature] = []
+    for cp in thin:
+        req = cable_lengths.required(concat(h_c, cp.h_signature), cap=taut + cp.length + 1e-6)
+        if req is not None and req < problem.cable.length:
+            thin_only.append(cp.h_signature)
+    if thin.budget_exhausted:
+        return result
+    if not thin_only:
+        return dataclasses.replace(result, proof="exhaustive")
+    # Classes feasible for the cable but not driven within the bound: look for a longer
+    # robot path of one of them (a smaller budget: they may not be realisable at all).
+    targets = set(thin_only)
+    late = ClassEnumerator(
+        robot_graph, start, goal, max_expansions=max(1, budget // _LATE_BUDGET_DIVISOR)
+    )
+    for cp in late:
+        if cp.h_signature in targets:
+            g = concat(h_c, cp.h_signature)
+            req = _CableLengths(
+                ClassEnumerator(
+                    cable_graph,
+                    base,
+                    goal,
+                    bound=taut + cp.length + 1e-6,
+                    max_expansions=budget,
+                )
+            ).required(g, cap=math.inf)
+            ok = req is not None and req < problem.cable.length
+            cands.append(Candidate(cp.h_signature, cp.length, g, req, ok, cp.path))
+            return _result(problem, "default", h_c, taut, cands, complete, bound)
+    return dataclasses.replace(result, proof="bounded", thin_only_classes=tuple(thin_only))
+
+
+def _yen(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
+    # networkx is imported only here: the default method's import path stays light.
+    from tcfpp_core.homotopy.yen import enum_all_h_signatures
+
+    wmap = problem.map
+    start, goal, base = problem.start.xy, problem.goal.xy, problem.cable.base
+    radius = problem.robot.radius
+    h_c = h_signature(_current_cable(problem), wmap.anchors)
+    kw: dict[str, Any] = {"k": params.k, "resolution": params.grid_resolution}
+    d1 = enum_all_h_signatures(wmap, radius, start, goal, **kw)  # Algorithm 2, line 2
+    d2 = enum_all_h_signatures(wmap, radius, base, goal, **kw)  # line 3
+    rows = sorted(  # lines 4-8
+        ((h, p, sum(math.dist(a, b) for a, b in itertools.pairwise(p))) for h, p in d1.items()),
+        key=lambda t: t[2],
+    )
+    cands: list[Candidate] = []
+    for h, path, length in rows:  # lines 9-16
+        g = concat(h_c, h)
+        bg = d2.get(g)
+        req = None if bg is None else sum(math.dist(a, b) for a, b in itertools.pairwise(bg))
+        feasible = req is not None and req < problem.cable.length
+        cands.append(Candidate(h, length, g, req, feasible, path))
+        if feasible:
+            break
+    return _result(problem, "yen", h_c, None, cands, True, None)
+
+
+def compute_reference_path(
+    problem: Problem, params: HomotopyParams | None = None
+) -> ReferencePathResult:
+    """Algorithm 2: the reference path of ``problem``, or why there is none.
+
+    Args:
+        problem: a validated problem.
+        params: method and budgets (defaults: the complete default method).
+
+    Returns:
+        the result; ``feasible=False`` with the paper's advice when no class is feasible.
+
+    Raises:
+        NoPath: start and goal are not connected at all.
+    """
+    params = params or HomotopyParams()
+    if params.method == "yen":
+        return _yen(problem, params)
+    return _default(problem, params)

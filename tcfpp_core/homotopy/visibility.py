@@ -1,0 +1,352 @@
+"""Reduced visibility graph of a configuration space, with h-signature words on its edges.
+
+The configuration space of a disc of radius ``r`` in a map is the box
+``[r, W - r] x [r, H - r]`` minus every obstacle grown by ``r``. We grow each obstacle by
+an *outer* polygonal approximation of the disc: a regular ``4q``-gon whose edges are
+tangent to the circle of radius ``r`` (circumradius ``r / cos(pi / (4q))``), with edges
+normal to the axes. The grown obstacle is the exact Minkowski sum of the obstacle with
+that polygon (convex hull of vertex sums for a convex obstacle; for a non-convex one the
+obstacle united with the sum of each edge). Hence:
+
+* it contains the disc's Minkowski sum: every path of this space keeps the disc clear;
+* every one of its points is within ``r / cos(pi / (4q))`` of the obstacle, so a path
+  found here is at most ``(r / cos(pi / (4q)) - r) * Theta`` longer than the true shortest
+  path of its class, ``Theta`` being the path's total turning [rad] (``dL/dr = Theta`` for
+  a taut path); edges of axis-aligned rectangles are offset by exactly ``r``.
+
+``r = 0`` gives the raw obstacles in the map box (the space of a thin cable).
+
+Shortest paths bend only at reflex vertices of the free space, and there tangentially,
+so the graph keeps those vertices and the bitangent segments between them that stay in
+the free space (Lozano-Pérez & Wesley 1979; the reduced visibility graph). Each edge
+carries its h-signature word (:func:`~tcfpp_core.homotopy.signature.segment_words`), so
+a search over (vertex, signature) states never recomputes crossings.
+
+Graphs are cached per (map, radius, q): the operator console queries one map repeatedly.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+import shapely
+from shapely.geometry import MultiPolygon
+from shapely.geometry import Point as ShapelyPoint
+from shapely.geometry.base import BaseGeometry
+from shapely.ops import nearest_points
+
+from tcfpp_core._types import FloatArray, HSignature, Point
+from tcfpp_core.homotopy.signature import segment_words
+from tcfpp_core.problem import WorldMap
+
+__all__ = [
+    "DEFAULT_QUAD_SEGS",
+    "Edge",
+    "Terminal",
+    "VisibilityGraph",
+    "circumradius",
+    "clear_graph_cache",
+    "inflate_obstacle",
+    "visibility_graph",
+]
+
+DEFAULT_QUAD_SEGS = 4
+"""Disc approximation: ``q`` polygon edges per quarter circle (16-gon)."""
+
+_EPS = 1e-9
+"""Geometric tolerance [m]: the free space is grown by this much for visibility tests,
+so segments lying along an obstacle edge or through collinear vertices count as free."""
+
+_GRAPH_CACHE_SIZE = 64
+
+Edge = tuple[int, float, HSignature, float, float]
+"""An adjacency entry: neighbour, length [m], h-signature word, unit direction (dx, dy)."""
+
+
+def circumradius(radius: float, quad_segs: int) -> float:
+    """Circumradius [m] of the ``4q``-gon whose edges are tangent to a circle of ``radius``."""
+    return radius / math.cos(math.pi / (4 * quad_segs)) if radius > 0 else 0.0
+
+
+def _disc_polygon(radius: float, quad_segs: int) -> FloatArray:
+    n = 4 * quad_segs
+    rc = circumradius(radius, quad_segs)
+    # Vertices at half-steps, so edge normals are at multiples of 2*pi/n: the axis-aligned
+    # edges offset axis-aligned obstacle sides by exactly `radius`.
+    ang = (np.arange(n) + 0.5) * (2.0 * math.pi / n)
+    return np.column_stack((rc * np.cos(ang), rc * np.sin(ang)))
+
+
+def inflate_obstacle(shape: BaseGeometry, radius: float, quad_segs: int) -> BaseGeometry:
+    """Minkowski sum of a polygon with the outer ``4q``-gon of a disc of ``radius`` [m]."""
+    if radius <= 0:
+        return shape
+    disc = _disc_polygon(radius, quad_segs)
+    verts = np.asarray(shape.exterior.coords)[:-1]
+    if shape.convex_hull.area - shape.area <= 1e-12 * max(1.0, shape.area):
+        sums = (verts[:, None, :] + disc[None, :, :]).reshape(-1, 2)
+        return shapely.convex_hull(shapely.multipoints(sums))
+    # Non-convex: A + P = A  U  (boundary of A) + P, each edge + P being convex.
+    nxt = np.roll(verts, -1, axis=0)
+    pieces = [shape]
+    for a, b in zip(verts, nxt, strict=True):
+        pts = np.concatenate((a + disc, b + disc))
+        pieces.append(shapely.convex_hull(shapely.multipoints(pts)))
+    return shapely.union_all(pieces)
+
+
+@dataclass(frozen=True)
+class Terminal:
+    """A query point joined to the graph.
+
+    Attributes:
+        point: the requested point [m].
+        entry: the point of the free space the search starts from; equals ``point`` unless
+            ``point`` lies in the conservative margin of the grown obstacles (then the
+            nearest free point, at most ``circumradius - radius`` away).
+        nbrs: indices of graph vertices visible from ``entry`` (and tangent there).
+        lengths: segment lengths [m] to those vertices.
+        words: h-signature words of the segments ``entry -> vertex``.
+        lead_word: word of the leg ``point -> entry`` (empty when they coincide).
+        component: index of the free-space component containing ``entry``.
+    """
+
+    point: Point
+    entry: Point
+    nbrs: tuple[int, ...]
+    lengths: tuple[float, ...]
+    words: tuple[HSignature, ...]
+    lead_word: HSignature
+    component: int
+
+
+@dataclass(frozen=True, eq=False)
+class VisibilityGraph:
+    """The reduced visibility graph of one configuration space.
+
+    Attributes:
+        radius: disc radius [m] (0: raw obstacles).
+        quad_segs: disc approximation (``q`` edges per quarter circle).
+        free: the free space (shapely polygon or multipolygon), closed.
+        vertices: reflex vertices of the free space, shape ``(n, 2)`` [m].
+        component: free-space component of each vertex, shape ``(n,)``.
+        adjacency: per vertex, ``(neighbour, length [m], word, dx, dy)`` with ``(dx, dy)``
+            the unit direction of the edge.
+        wedge: per vertex, a direction into the obstacle corner (the sum of the unit
+            vectors along its two ring edges), for the search's tautness test.
+        anchors: ray anchors used for the words.
+    """
+
+    radius: float
+    quad_segs: int
+    free: BaseGeometry
+    vertices: FloatArray
+    prev_pts: FloatArray
+    next_pts: FloatArray
+    component: np.ndarray
+    adjacency: tuple[tuple[Edge, ...], ...]
+    wedge: tuple[tuple[float, float], ...]
+    anchors: tuple[Point, ...]
+    _test_region: BaseGeometry
+    _parts: tuple[BaseGeometry, ...]
+
+    @property
+    def n_vertices(self) -> int:
+        """Number of graph vertices."""
+        return int(self.vertices.shape[0])
+
+    @property
+    def n_edges(self) -> int:
+        """Number of undirected edges."""
+        return sum(len(a) for a in self.adjacency) // 2
+
+    def visible(self, a: FloatArray, b: FloatArray) -> np.ndarray:
+        """Whether each segment ``a[i] -> b[i]`` lies in the (closed) free space."""
+        a = np.asarray(a, dtype=np.float64).reshape(-1, 2)
+        b = np.asarray(b, dtype=np.float64).reshape(-1, 2)
+        if a.shape[0] == 0:
+            return np.zeros(0, dtype=bool)
+        lines = shapely.linestrings(np.stack((a, b), axis=1))
+        return np.asarray(shapely.covers(self._test_region, lines), dtype=bool)
+
+    def locate(self, p: Point) -> tuple[Point, int] | None:
+        """The free point nearest ``p`` (``p`` itself when free) and its component.
+
+        Returns ``None`` when ``p`` is farther than the conservative margin from the free
+        space (it is then genuinely blocked).
+        """
+        pt = ShapelyPoint(p)
+        margin = circumradius(self.radius, self.quad_segs) - self.radius + 1e-5
+        best: tuple[float, Point, int] | None = None
+        for i, part in enumerate(self._parts):
+            d = part.distance(pt)
+            if d <= _EPS:
+                return p, i
+            if d <= margin and (best is None or d < best[0]):
+                q = nearest_points(part, pt)[0]
+                best = (d, (float(q.x), float(q.y)), i)
+        if best is None:
+            return None
+        return best[1], best[2]
+
+    def terminal(self, p: Point) -> Terminal | None:
+        """Join ``p`` to the graph, or ``None`` if ``p`` is not in the free space."""
+        loc = self.locate(p)
+        if loc is None:
+            return None
+        entry, comp = loc
+        lead: HSignature = ()
+        if entry != p:
+            lead = segment_words(np.array([p]), np.array([entry]), self.anchors)[0]
+        n = self.n_vertices
+        if n == 0:
+            return Terminal(p, entry, (), (), (), lead, comp)
+        e = np.asarray(entry, dtype=np.float64)
+        cand = np.flatnonzero(
+            (self.component == comp)
+            & _tangent_at(self.vertices, self.prev_pts, self.next_pts, np.broadcast_to(e, (n, 2)))
+        )
+        vis = self.visible(np.broadcast_to(e, (cand.size, 2)), self.vertices[cand])
+        idx = cand[vis]
+        lengths = np.hypot(*(self.vertices[idx] - e).T)
+        words = segment_words(np.broadcast_to(e, (idx.size, 2)), self.vertices[idx], self.anchors)
+        return Terminal(
+            p,
+            entry,
+            tuple(int(i) for i in idx),
+            tuple(float(x) for x in lengths),
+            tuple(words),
+            lead,
+            comp,
+        )
+
+
+def _cross(u: FloatArray, v: FloatArray) -> FloatArray:
+    return np.asarray(u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0])
+
+
+def _tangent_at(
+    u: FloatArray, prev_pts: FloatArray, next_pts: FloatArray, other: FloatArray
+) -> np.ndarray:
+    """Whether the line through vertex ``u`` and ``other`` leaves both ring neighbours of
+    ``u`` on one side (closed): only then can a shortest path bend at ``u`` along it."""
+    d = other - u
+    s1 = _cross(d, prev_pts - u)
+    s2 = _cross(d, next_pts - u)
+    scale = np.hypot(d[..., 0], d[..., 1]) + 1.0
+    tol = 1e-12 * scale
+    return np.asarray((s1 >= -tol) & (s2 >= -tol) | (s1 <= tol) & (s2 <= tol))
+
+
+def _reflex_vertices(
+    parts: tuple[BaseGeometry, ...],
+) -> tuple[FloatArray, FloatArray, FloatArray, np.ndarray]:
+    verts: list[FloatArray] = []
+    prevs: list[FloatArray] = []
+    nexts: list[FloatArray] = []
+    comps: list[np.ndarray] = []
+    for ci, part in enumerate(parts):
+        poly = shapely.orient_polygons(part, exterior_cw=False)
+        for ring in (poly.exterior, *poly.interiors):
+            c = np.asarray(ring.coords)[:-1]
+            if c.shape[0] < 3:
+                continue
+            pv = np.roll(c, 1, axis=0)
+            nx = np.roll(c, -1, axis=0)
+            # Free space on the left of every oriented ring: a right turn is reflex.
+            turn = _cross(c - pv, nx - c)
+            keep = turn < -1e-12
+            verts.append(c[keep])
+            prevs.append(pv[keep])
+            nexts.append(nx[keep])
+            comps.append(np.full(int(keep.sum()), ci, dtype=np.int64))
+    if not verts:
+        empty = np.zeros((0, 2))
+        return empty, empty, empty, np.zeros(0, dtype=np.int64)
+    return (
+        np.concatenate(verts),
+        np.concatenate(prevs),
+        np.concatenate(nexts),
+        np.concatenate(comps),
+    )
+
+
+@lru_cache(maxsize=_GRAPH_CACHE_SIZE)
+def _build(wmap: WorldMap, radius: float, quad_segs: int) -> VisibilityGraph:
+    r = radius
+    box = shapely.box(r, r, wmap.width - r, wmap.height - r)
+    grown = [inflate_obstacle(s, r, quad_segs) for s in wmap.shapes]
+    blocked = shapely.union_all(grown) if grown else shapely.Polygon()
+    free = box.difference(blocked) if not blocked.is_empty else box
+    if isinstance(free, MultiPolygon):
+        parts = tuple(free.geoms)
+    elif free.is_empty:
+        parts = ()
+    else:
+        parts = (free,)
+    parts = tuple(p for p in parts if p.area > 0)
+    verts, prevs, nexts, comps = _reflex_vertices(parts)
+    test_region = free.buffer(_EPS, join_style="mitre") if parts else free
+    shapely.prepare(test_region)
+    n = verts.shape[0]
+    adjacency: list[list[Edge]] = [[] for _ in range(n)]
+    if n > 1:
+        ii, jj = np.triu_indices(n, k=1)
+        same = comps[ii] == comps[jj]
+        ii, jj = ii[same], jj[same]
+        ok = _tangent_at(verts[ii], prevs[ii], nexts[ii], verts[jj]) & _tangent_at(
+            verts[jj], prevs[jj], nexts[jj], verts[ii]
+        )
+        ii, jj = ii[ok], jj[ok]
+        lines = shapely.linestrings(np.stack((verts[ii], verts[jj]), axis=1))
+        vis = np.asarray(shapely.covers(test_region, lines), dtype=bool)
+        ii, jj = ii[vis], jj[vis]
+        lengths = np.hypot(*(verts[jj] - verts[ii]).T)
+        words = segment_words(verts[ii], verts[jj], wmap.anchors)
+        unit = (verts[jj] - verts[ii]) / np.maximum(lengths, 1e-300)[:, None]
+        for i, j, ln, w, (dx, dy) in zip(
+            ii.tolist(), jj.tolist(), lengths.tolist(), words, unit.tolist(), strict=True
+        ):
+            adjacency[i].append((j, ln, w, dx, dy))
+            adjacency[j].append((i, ln, tuple(-x for x in reversed(w)), -dx, -dy))
+    da = prevs - verts
+    dc = nexts - verts
+    wedge_arr = (
+        da / np.maximum(np.hypot(da[:, 0], da[:, 1]), 1e-300)[:, None]
+        + dc / (np.maximum(np.hypot(dc[:, 0], dc[:, 1]), 1e-300)[:, None])
+    )
+    return VisibilityGraph(
+        radius=r,
+        quad_segs=quad_segs,
+        free=free,
+        vertices=verts,
+        prev_pts=prevs,
+        next_pts=nexts,
+        component=comps,
+        adjacency=tuple(tuple(a) for a in adjacency),
+        wedge=tuple((float(x), float(y)) for x, y in wedge_arr),
+        anchors=tuple(wmap.anchors),
+        _test_region=test_region,
+        _parts=parts,
+    )
+
+
+def visibility_graph(
+    wmap: WorldMap, radius: float, quad_segs: int = DEFAULT_QUAD_SEGS
+) -> VisibilityGraph:
+    """The (cached) reduced visibility graph of a disc of ``radius`` [m] in ``wmap``.
+
+    Args:
+        wmap: the map.
+        radius: disc radius [m]; 0 for the raw obstacles (a thin cable).
+        quad_segs: disc approximation, ``q`` edges per quarter circle (``q >= 1``).
+    """
+    return _build(wmap, float(radius), int(quad_segs))
+
+
+def clear_graph_cache() -> None:
+    """Drop every cached graph (for cold-start benchmarks)."""
+    _build.cache_clear()

@@ -1,0 +1,221 @@
+"""DQN hyper-parameters of TCFPP training (paper Table 1, §6.1).
+
+Every field is a keyword argument of stable-baselines3's :class:`~stable_baselines3.DQN`
+(or of its policy), with the paper's value as the default. Fields the paper does not give
+(``train_freq``, ``gradient_steps``, ``max_grad_norm``, ``tau``) keep stable-baselines3's own
+defaults, since the paper says its runs used stable-baselines3 (§6).
+
+Options come from JSON through :meth:`DQNParams.from_dict`, which rejects unknown names and
+out-of-range values with :class:`~tcfpp_core.exceptions.InvalidOption` naming the field as
+``training.<name>``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+from tcfpp_core.exceptions import InvalidOption
+
+__all__ = ["MAX_NET_WIDTH", "MAX_TOTAL_TIMESTEPS", "DQNParams"]
+
+MAX_TOTAL_TIMESTEPS = 5_000_000
+"""Largest training budget accepted [environment steps]: about 17x the paper's 300,000,
+roughly two hours on one core of our 2-core machine."""
+
+MAX_NET_WIDTH = 4096
+"""Widest hidden layer accepted [units]."""
+
+_MAX_LAYERS = 8
+
+
+@dataclass(frozen=True)
+class DQNParams:
+    """Hyper-parameters of the Deep Q-Network (paper Table 1 unless said otherwise).
+
+    The optimizer is Adam (Kingma & Ba 2014; Table 1), stable-baselines3's default for DQN,
+    and the Q-network is an MLP with ReLU activations (§6.1); neither is a field.
+    """
+
+    learning_rate: float = 1e-3
+    """Adam learning rate [1] (Table 1: 0.001)."""
+
+    gamma: float = 0.9
+    """Discount factor γ [1] (Table 1: 0.9)."""
+
+    buffer_size: int = 10_000
+    """Replay-buffer capacity [transitions] (Table 1: 10,000)."""
+
+    batch_size: int = 32
+    """Mini-batch size [transitions] (Table 1: 32)."""
+
+    total_timesteps: int = 300_000
+    """Training budget [environment steps] (Table 1 "Total episodes 300,000", which §6 calls
+    "total timesteps, as defined in stable-baselines3"; see NOTES.md). At most
+    :data:`MAX_TOTAL_TIMESTEPS`."""
+
+    target_update_interval: int = 30
+    """Steps between target-network updates [environment steps] (Table 1: 30)."""
+
+    learning_starts: int = 5_000
+    """Steps of pure exploration before the first gradient step [environment steps]
+    (Table 1: 5,000)."""
+
+    exploration_fraction: float = 0.6
+    """Fraction of ``total_timesteps`` over which ε decays linearly [1] (Table 1: 0.6)."""
+
+    exploration_initial_eps: float = 0.9
+    """Initial ε of ε-greedy exploration [1] (Table 1: 0.9)."""
+
+    exploration_final_eps: float = 0.05
+    """Final ε [1] (Table 1: 0.05)."""
+
+    net_arch: tuple[int, ...] = (256, 256)
+    """Hidden-layer widths of the Q-network [units] (§6.1: two layers of 256, ReLU)."""
+
+    train_freq: int = 4
+    """Environment steps between gradient updates [environment steps]. Not in the paper:
+    stable-baselines3's default."""
+
+    gradient_steps: int = 1
+    """Gradient steps per update [1]. Not in the paper: stable-baselines3's default."""
+
+    max_grad_norm: float = 10.0
+    """Gradient-norm clipping [1]. Not in the paper: stable-baselines3's default."""
+
+    torch_threads: int = 1
+    """Torch intra-op threads [threads], set explicitly with ``torch.set_num_threads``.
+    One is fastest for this small network and keeps parallel runs from oversubscribing."""
+
+    device: str = "cpu"
+    """Torch device. Only ``"cpu"`` is supported: the paper's network is too small to gain
+    from a GPU, and CPU runs are bit-for-bit reproducible."""
+
+    def __post_init__(self) -> None:
+        self._validate()
+
+    def _validate(self) -> None:
+        def bad(name: str, message: str) -> InvalidOption:
+            return InvalidOption(message, f"training.{name}")
+
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name == "net_arch":
+                continue
+            if f.name == "device":
+                if value != "cpu":
+                    raise bad(f.name, f"only 'cpu' is supported, got {value!r}")
+                continue
+            want_int = f.type in ("int", int)
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise bad(f.name, f"must be a number, got {type(value).__name__}")
+            if want_int and not float(value).is_integer():
+                raise bad(f.name, f"must be an integer, got {value!r}")
+            if not math.isfinite(float(value)):
+                raise bad(f.name, "must be a finite number")
+        if not 0 < self.total_timesteps <= MAX_TOTAL_TIMESTEPS:
+            raise bad(
+                "total_timesteps",
+                f"must be between 1 and {MAX_TOTAL_TIMESTEPS}, got {self.total_timesteps}",
+            )
+        if self.learning_rate <= 0:
+            raise bad("learning_rate", f"must be positive, got {self.learning_rate:g}")
+        if not 0.0 <= self.gamma <= 1.0:
+            raise bad("gamma", f"must be in [0, 1], got {self.gamma:g}")
+        for name in ("buffer_size", "batch_size", "target_update_interval", "train_freq"):
+            if getattr(self, name) < 1:
+                raise bad(name, f"must be at least 1, got {getattr(self, name)}")
+        for name in ("gradient_steps", "learning_starts"):
+            if getattr(self, name) < 0:
+                raise bad(name, f"must be non-negative, got {getattr(self, name)}")
+        if self.batch_size > self.buffer_size:
+            raise bad("batch_size", "must not exceed training.buffer_size")
+        for name in ("exploration_fraction", "exploration_initial_eps", "exploration_final_eps"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise bad(name, f"must be in [0, 1], got {getattr(self, name):g}")
+        if self.max_grad_norm <= 0:
+            raise bad("max_grad_norm", "must be positive")
+        if not 1 <= self.torch_threads <= 64:
+            raise bad("torch_threads", "must be between 1 and 64")
+        arch = self.net_arch
+        if not isinstance(arch, tuple) or not 1 <= len(arch) <= _MAX_LAYERS:
+            raise bad("net_arch", f"must be a list of 1 to {_MAX_LAYERS} layer widths")
+        for i, w in enumerate(arch):
+            if isinstance(w, bool) or not isinstance(w, int) or not 1 <= w <= MAX_NET_WIDTH:
+                raise bad(f"net_arch[{i}]", f"must be an integer in [1, {MAX_NET_WIDTH}]")
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], *, ignore: Iterable[str] = ()) -> DQNParams:
+        """Build from decoded JSON; missing names keep their defaults.
+
+        Args:
+            data: ``{"learning_rate": 0.001, "net_arch": [256, 256], ...}``.
+            ignore: names to skip silently (e.g. ``{"seed"}``, which is an argument of
+                :func:`~tcfpp_core.learning.train.train_policy`, not a hyper-parameter).
+
+        Raises:
+            InvalidOption: ``field="training.<name>"`` for an unknown name or a bad value.
+        """
+        if not isinstance(data, Mapping):
+            raise InvalidOption("must be an object", "training")
+        known = {f.name for f in fields(cls)}
+        skip = set(ignore)
+        kwargs: dict[str, Any] = {}
+        for key, value in data.items():
+            if key in skip:
+                continue
+            if key not in known:
+                raise InvalidOption(
+                    f"unknown hyper-parameter; known ones are {sorted(known)}",
+                    f"training.{key}",
+                )
+            if key == "net_arch":
+                if isinstance(value, str | bytes) or not isinstance(value, list | tuple):
+                    raise InvalidOption("must be a list of layer widths", "training.net_arch")
+                value = tuple(value)
+            elif (
+                key != "device"
+                and isinstance(value, float)
+                and value.is_integer()
+                and cls._is_int_field(key)
+            ):
+                value = int(value)
+            kwargs[key] = value
+        return cls(**kwargs)
+
+    @classmethod
+    def _is_int_field(cls, name: str) -> bool:
+        return any(f.name == name and f.type in ("int", int) for f in fields(cls))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form (``net_arch`` as a list); ``from_dict(to_dict())`` round-trips."""
+        out = asdict(self)
+        out["net_arch"] = list(self.net_arch)
+        return out
+
+    def sb3_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of ``stable_baselines3.DQN`` (everything but the budget)."""
+        import torch  # local: keep torch off light import paths
+
+        return {
+            "learning_rate": float(self.learning_rate),
+            "gamma": float(self.gamma),
+            "buffer_size": int(self.buffer_size),
+            "batch_size": int(self.batch_size),
+            "target_update_interval": int(self.target_update_interval),
+            "learning_starts": int(self.learning_starts),
+            "exploration_fraction": float(self.exploration_fraction),
+            "exploration_initial_eps": float(self.exploration_initial_eps),
+            "exploration_final_eps": float(self.exploration_final_eps),
+            "train_freq": int(self.train_freq),
+            "gradient_steps": int(self.gradient_steps),
+            "max_grad_norm": float(self.max_grad_norm),
+            "device": self.device,
+            "policy_kwargs": {
+                "net_arch": list(self.net_arch),
+                "activation_fn": torch.nn.ReLU,
+                "optimizer_class": torch.optim.Adam,
+            },
+        }

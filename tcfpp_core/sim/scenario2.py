@@ -1,0 +1,244 @@
+"""Scenario 2 problems (deployed cable) generated as the paper's §6.2 describes.
+
+For each bundled Scenario 1 map (``dots-1..5``, ``complex-1..5``):
+
+1. run a Scenario 1 simulation: the robot tracks the map's reference path
+   (:func:`~tcfpp_core.homotopy.reference.compute_reference_path`) with pure pursuit,
+   unreeling the cable (:func:`~tcfpp_core.sim.evaluate.evaluate_path`);
+2. record the final robot pose and cable;
+3. make them the initial state of a Scenario 2 problem (``cable.nodes``);
+4. assign the next goal: the free point of a 0.25 m grid nearest to the Scenario 1
+   start (a return trip, so the robot has to handle the cable it laid), at least
+   ``r + 0.1`` m from every obstacle, ``r + 0.25`` m from the cable and 2 m from the robot,
+   whose reference path is feasible for the deployed cable.
+
+The cable must not cross an obstacle's interior (:func:`~tcfpp_core.problem.problem_from_dict`
+rejects it; the position-based model lets a dragged cable cut corners). A crossing cable
+is *settled* first (:func:`settle_cable`): nodes inside an obstacle move to the nearest
+point 1 mm outside it, and a segment still crossing one is rerouted along the obstacle's
+boundary offset by 1 mm, the shorter way round. With the bundled maps no settling was
+needed when the files were generated; it stays as a guard.
+
+Files: ``tcfpp_core/maps/data/scenario2/<map>-s2.json``. Regenerate with
+``python -m tcfpp_core.sim.scenario2`` (``--check`` compares instead of writing). This
+module writes files but prints nothing unless run as a script.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import math
+import re
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from shapely.geometry import LineString
+from shapely.geometry import Point as ShapelyPoint
+from shapely.ops import substring
+
+from tcfpp_core._types import Point, Polyline
+from tcfpp_core.exceptions import InvalidProblem, TcfppError
+from tcfpp_core.problem import Problem, WorldMap, problem_from_dict, problem_to_dict
+from tcfpp_core.sim.evaluate import evaluate_path
+
+__all__ = [
+    "SCENARIO2_SOURCES",
+    "build_all",
+    "build_scenario2",
+    "main",
+    "settle_cable",
+]
+
+SCENARIO2_SOURCES: tuple[str, ...] = tuple(
+    f"{fam}-{i}" for fam in ("dots", "complex") for i in range(1, 6)
+)
+"""The Scenario 1 maps each Scenario 2 problem is generated from (paper §6.2, Table 2)."""
+
+_DATA = Path(__file__).resolve().parent.parent / "maps" / "data" / "scenario2"
+_GRID = 0.25  # candidate goal grid [m]
+_OBSTACLE_CLEARANCE = 0.1  # goal clearance beyond the robot radius [m]
+_CABLE_CLEARANCE = 0.25  # goal distance from the cable beyond the robot radius [m]
+_MIN_TRAVEL = 2.0  # the next goal is at least this far from the robot [m]
+_MAX_CANDIDATES = 40
+_SETTLE_MARGIN = 1e-3  # [m]
+_DECIMALS = 6
+
+
+def _crossed(wmap: WorldMap, a: Point, b: Point) -> int | None:
+    """Index of an obstacle whose interior the segment a–b crosses, or ``None``."""
+    if a == b:
+        return None
+    seg = LineString([a, b])
+    for k, shape in enumerate(wmap.shapes):
+        if seg.intersects(shape) and seg.intersection(shape).length > 1e-9:
+            return k
+    return None
+
+
+def _ring_walk(ring: LineString, da: float, db: float) -> list[Point]:
+    """Points of the closed ``ring`` from arc position ``da`` forward to ``db``."""
+    if da <= db:
+        coords = list(substring(ring, da, db).coords)
+    else:
+        coords = list(substring(ring, da, ring.length).coords) + list(
+            substring(ring, 0.0, db).coords
+        )
+    return [(float(x), float(y)) for x, y in coords]
+
+
+def settle_cable(wmap: WorldMap, nodes: Sequence[Point]) -> Polyline:
+    """The cable moved out of obstacle interiors (see the module docstring).
+
+    The end nodes (base and attachment point) are kept.
+
+    Raises:
+        InvalidProblem: the cable could not be settled in 10 rounds (field ``cable.nodes``).
+    """
+    pts = [(float(x), float(y)) for x, y in nodes]
+    rings = [s.buffer(_SETTLE_MARGIN, join_style="mitre").exterior for s in wmap.shapes]
+    for i in range(1, len(pts) - 1):
+        p = ShapelyPoint(pts[i])
+        for shape, ring in zip(wmap.shapes, rings, strict=True):
+            if shape.contains(p):
+                q = ring.interpolate(ring.project(p))
+                pts[i] = (float(q.x), float(q.y))
+                p = ShapelyPoint(pts[i])
+    for _ in range(10):
+        out: list[Point] = [pts[0]]
+        changed = False
+        for a, b in itertools.pairwise(pts):
+            k = _crossed(wmap, a, b)
+            if k is not None:
+                ring = rings[k]
+                da, db = ring.project(ShapelyPoint(a)), ring.project(ShapelyPoint(b))
+                if (db - da) % ring.length <= ring.length / 2:
+                    inner = _ring_walk(ring, da, db)
+                else:  # the other way round is shorter
+                    inner = _ring_walk(ring, db, da)[::-1]
+                out.extend(inner)
+                changed = True
+            out.append(b)
+        pts = [p for i, p in enumerate(out) if i == 0 or p != out[i - 1]]
+        if not changed:
+            return tuple(pts)
+    raise InvalidProblem("the cable could not be settled out of the obstacles", "cable.nodes")
+
+
+def _reference(problem: Problem) -> Polyline | None:
+    from tcfpp_core.homotopy.reference import compute_reference_path
+
+    result = compute_reference_path(problem)
+    return result.reference_path if result.feasible else None
+
+
+def _round(v: float) -> float:
+    return round(v, _DECIMALS) + 0.0  # + 0.0 turns -0.0 into 0.0
+
+
+def _candidates(problem: Problem, cable: Polyline, target: Point) -> list[Point]:
+    r = problem.robot.radius
+    w, h = problem.map.width, problem.map.height
+    line = LineString(cable)
+    robot = problem.start.xy
+    out: list[tuple[float, Point]] = []
+    nx, ny = math.floor((w - 2 * r) / _GRID), math.floor((h - 2 * r) / _GRID)
+    for i in range(nx + 1):
+        for j in range(ny + 1):
+            p = (_round(r + i * _GRID), _round(r + j * _GRID))
+            if math.dist(p, robot) < _MIN_TRAVEL:
+                continue
+            sp = ShapelyPoint(p)
+            if line.distance(sp) < r + _CABLE_CLEARANCE:
+                continue
+            if any(s.distance(sp) < r + _OBSTACLE_CLEARANCE for s in problem.map.shapes):
+                continue
+            out.append((math.dist(p, target), p))
+    out.sort()
+    return [p for _, p in out[:_MAX_CANDIDATES]]
+
+
+def build_scenario2(name: str) -> dict[str, Any]:
+    """The Scenario 2 problem JSON generated from the bundled Scenario 1 map ``name``.
+
+    Raises:
+        InvalidProblem: the Scenario 1 tracking did not reach its goal, or no next goal
+            passes the checks (field ``name``).
+    """
+    from tcfpp_core.maps import load_problem
+
+    p1 = load_problem(name)
+    ref = _reference(p1)
+    if ref is None:
+        raise InvalidProblem(f"{name} has no feasible reference path", "name")
+    ev = evaluate_path(p1, ref)
+    if not ev.metrics.reached_goal:
+        raise InvalidProblem(f"the Scenario 1 tracking of {name} did not reach its goal", "name")
+    x, y, th = ev.metrics.final_pose
+    cable = settle_cable(p1.map, ev.final_cable)
+    base = problem_to_dict(p1)
+    base["name"] = f"{name}-s2"
+    base["start"] = {"x": _round(x), "y": _round(y), "theta": _round(th)}
+    base["cable"]["nodes"] = [[_round(a), _round(b)] for a, b in cable]
+    # the deployed cable may exceed nothing: keep the Scenario 1 cable length
+    staged = problem_from_dict({**base, "goal": {"x": p1.start.x, "y": p1.start.y}})
+    for gx, gy in _candidates(staged, staged.cable.nodes or cable, p1.start.xy):
+        data = {**base, "goal": {"x": gx, "y": gy}}
+        data["description"] = (
+            f"Scenario 2 from {name}: start pose and deployed cable are the final state of a "
+            f"Scenario 1 pure-pursuit tracking of {name}'s reference path; the next goal "
+            f"({gx:g}, {gy:g}) is the free point nearest the Scenario 1 start that keeps "
+            "clear of the cable (return trip)."
+        )
+        try:
+            prob = problem_from_dict(data)
+            if _reference(prob) is None:
+                continue
+        except TcfppError:
+            continue
+        order = ["name", "description", "map", "robot", "start", "goal", "cable"]
+        return {k: data[k] for k in order}
+    raise InvalidProblem(f"no admissible next goal for {name}", "name")
+
+
+def build_all() -> list[dict[str, Any]]:
+    """Every Scenario 2 problem, in :data:`SCENARIO2_SOURCES` order."""
+    return [build_scenario2(n) for n in SCENARIO2_SOURCES]
+
+
+_NUMBER_LIST = re.compile(r"\[\s*(-?[\d.e+-]+),\s*(-?[\d.e+-]+)\s*\]")
+
+
+def _dump(data: dict[str, Any]) -> str:
+    """Indented JSON with every ``[x, y]`` pair kept on one line."""
+    return _NUMBER_LIST.sub(r"[\1, \2]", json.dumps(data, indent=2)) + "\n"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Write (or with ``--check`` compare) ``maps/data/scenario2/<map>-s2.json``."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
+    ap.add_argument("--check", action="store_true", help="compare, do not write")
+    ap.add_argument("--out", type=Path, default=_DATA, help="output folder")
+    args = ap.parse_args(argv)
+    stale = []
+    if not args.check:
+        args.out.mkdir(parents=True, exist_ok=True)
+    for data in build_all():
+        path = args.out / f"{data['name']}.json"
+        text = _dump(data)
+        if args.check:
+            if not path.exists() or path.read_text(encoding="utf-8") != text:
+                stale.append(path.name)
+        else:
+            path.write_text(text, encoding="utf-8")
+    if stale:
+        sys.stderr.write(f"stale scenario 2 files: {', '.join(stale)}\n")
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,9 @@
+"""Pictures of problems, paths and tracking traces (headless matplotlib, Agg canvas).
+
+matplotlib is imported only inside the drawing functions, so importing this package
+costs nothing and the core stays free of plotting at module level.
+"""
+
+from tcfpp_core.viz.render import RenderOptions, TraceView, render_png, trace_from_dict
+
+__all__ = ["RenderOptions", "TraceView", "render_png", "trace_from_dict"]

@@ -1,0 +1,423 @@
+"""Draw a problem, a path and a tracking trace to a PNG, like the paper's Fig. 5.
+
+The picture shows the map (its edges are walls), the obstacles with their 1-based ids
+and their h-signature rays (dashed, from the anchor straight up to the top edge, the
+convention of ``docs/homotopy.md``), the start (blue dot, with the robot disc and its
+heading), the goal (red flag), the cable base (green dot), the current cable (grey), a
+given or reference path (red), and from a trace the tracked path (blue) and a few
+snapshots of the robot and its cable (as Fig. 5 A–C). Steps with a contact are marked on
+the tracked path: cable–obstacle (Eq. 8) orange, cable–robot (Eq. 9) purple.
+
+matplotlib is imported inside :func:`render_png` only, and drawn through its
+object-oriented API on an Agg canvas (no pyplot, no global backend switch), so the
+function is safe in a headless worker and in threads.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from tcfpp_core._types import Point, Polyline
+from tcfpp_core.exceptions import InvalidOption, InvalidPath
+from tcfpp_core.problem import Pose, Problem, Rectangle
+
+__all__ = ["RenderOptions", "TraceView", "render_png", "trace_from_dict"]
+
+_PATH_COLOURS = ("red", "tab:green", "royalblue", "darkorange", "darkviolet", "saddlebrown")
+"""Colours of the drawn paths: the first (``path``) red like the paper's TCFPP path."""
+
+_CONTACT_KEYS = ("cable_obstacle", "cable_robot", "robot_obstacle", "tether_limit")
+
+
+@dataclass(frozen=True, slots=True)
+class TraceView:
+    """The parts of a tracking trace that the picture uses.
+
+    Attributes:
+        poses: the robot pose at each recorded step, first to last [m, rad].
+        cables: the cable nodes (base first) at each recorded step [m]; may be empty if
+            the trace does not record the cable, else as long as ``poses``.
+        flags: per contact kind (``cable_obstacle``, ``cable_robot``, ``robot_obstacle``,
+            ``tether_limit``), one bool per step; kinds absent from the trace are absent.
+    """
+
+    poses: tuple[Pose, ...]
+    cables: tuple[Polyline, ...] = ()
+    flags: Mapping[str, tuple[bool, ...]] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, slots=True)
+class RenderOptions:
+    """How to draw.
+
+    Attributes:
+        width: image width [px].
+        height: image height [px].
+        dpi: dots per inch (fixes the font and line sizes relative to the pixels).
+        snapshots: how many robot + cable snapshots to draw from a trace (evenly spaced
+            over the steps, first and last included); 0 draws none.
+        rays: draw the h-signature rays and the obstacle ids.
+        title: the title; ``None`` uses the problem's name and scenario.
+    """
+
+    width: int = 800
+    height: int = 800
+    dpi: int = 100
+    snapshots: int = 3
+    rays: bool = True
+    title: str | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("width", "height"):
+            v = getattr(self, name)
+            if not 64 <= v <= 8000:
+                raise InvalidOption(f"must be between 64 and 8000 pixels, got {v}", name)
+        if not 10 <= self.dpi <= 1000:
+            raise InvalidOption(f"must be between 10 and 1000, got {self.dpi}", "dpi")
+        if not 0 <= self.snapshots <= 50:
+            raise InvalidOption(f"must be between 0 and 50, got {self.snapshots}", "snapshots")
+
+
+# ---------------------------------------------------------------------------------------
+# Trace parsing
+# ---------------------------------------------------------------------------------------
+
+
+def _num(v: object, where: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(float(v)):
+        raise InvalidPath("must be a finite number", where)
+    return float(v)
+
+
+def _pose(v: object, where: str) -> Pose:
+    if isinstance(v, Mapping):
+        for k in ("x", "y"):
+            if k not in v:
+                raise InvalidPath("missing required field", f"{where}.{k}")
+        th = _num(v["theta"], f"{where}.theta") if "theta" in v else 0.0
+        return Pose(_num(v["x"], f"{where}.x"), _num(v["y"], f"{where}.y"), th)
+    if isinstance(v, Sequence) and not isinstance(v, str | bytes) and len(v) in (2, 3):
+        vals = [_num(c, f"{where}[{i}]") for i, c in enumerate(v)]
+        return Pose(vals[0], vals[1], vals[2] if len(vals) == 3 else 0.0)
+    raise InvalidPath("must be [x, y, theta] or {x, y, theta}", where)
+
+
+def _polyline(v: object, where: str) -> Polyline:
+    if isinstance(v, str | bytes) or not isinstance(v, Sequence):
+        raise InvalidPath("must be a list of [x, y] points", where)
+    out = []
+    for i, p in enumerate(v):
+        if isinstance(p, str | bytes) or not isinstance(p, Sequence) or len(p) != 2:
+            raise InvalidPath("must be a pair [x, y] of numbers", f"{where}[{i}]")
+        out.append((_num(p[0], f"{where}[{i}][0]"), _num(p[1], f"{where}[{i}][1]")))
+    return tuple(out)
+
+
+def _first(obj: Mapping[str, Any], keys: Sequence[str]) -> str | None:
+    return next((k for k in keys if k in obj), None)
+
+
+def trace_from_dict(data: object, where: str = "trace") -> TraceView:
+    """Read the picture's view of a trace JSON (``tcfpp simulate --trace``).
+
+    Accepted shapes: ``{"steps": [{"pose": [x, y, θ], "cable": [[x, y], ...],
+    "cable_obstacle": b, ...}, ...]}`` (contact flags at the step's top level or under
+    ``"contacts"``/``"flags"``; the pose also as ``{"x", "y", "theta"}`` or as top-level
+    ``x``, ``y``, ``theta``), or the same fields as parallel lists at the top level
+    (``{"poses": [...], "cables": [...], "cable_obstacle": [...]}``).
+
+    Raises:
+        InvalidPath: naming the offending field (``trace.steps[3].pose``).
+    """
+    if not isinstance(data, Mapping):
+        raise InvalidPath("the trace must be a JSON object", where)
+    if "steps" in data:
+        steps = data["steps"]
+        if isinstance(steps, str | bytes) or not isinstance(steps, Sequence):
+            raise InvalidPath("must be a list of steps", f"{where}.steps")
+        poses: list[Pose] = []
+        cables: list[Polyline] = []
+        flags: dict[str, list[bool]] = {}
+        for i, step in enumerate(steps):
+            sw = f"{where}.steps[{i}]"
+            if not isinstance(step, Mapping):
+                raise InvalidPath("must be an object", sw)
+            pk = _first(step, ("pose", "robot"))
+            poses.append(_pose(step[pk] if pk else step, f"{sw}.{pk}" if pk else sw))
+            ck = _first(step, ("cable", "cable_nodes", "nodes"))
+            if ck is not None:
+                cables.append(_polyline(step[ck], f"{sw}.{ck}"))
+            fk = _first(step, ("contacts", "flags"))
+            fobj = step[fk] if fk is not None and isinstance(step[fk], Mapping) else step
+            for key in _CONTACT_KEYS:
+                if key in fobj:
+                    flags.setdefault(key, []).append(bool(fobj[key]))
+        if cables and len(cables) != len(poses):
+            raise InvalidPath("every step must record the cable, or none", f"{where}.steps")
+    else:
+        pk = _first(data, ("poses", "pose", "robot"))
+        if pk is None:
+            raise InvalidPath("missing required field 'steps' (or 'poses')", f"{where}.steps")
+        raw = data[pk]
+        if isinstance(raw, str | bytes) or not isinstance(raw, Sequence):
+            raise InvalidPath("must be a list of poses", f"{where}.{pk}")
+        poses = [_pose(p, f"{where}.{pk}[{i}]") for i, p in enumerate(raw)]
+        ck = _first(data, ("cables", "cable", "cable_nodes", "nodes"))
+        cables = []
+        if ck is not None:
+            rawc = data[ck]
+            if isinstance(rawc, str | bytes) or not isinstance(rawc, Sequence):
+                raise InvalidPath("must be a list of cables", f"{where}.{ck}")
+            cables = [_polyline(c, f"{where}.{ck}[{i}]") for i, c in enumerate(rawc)]
+            if len(cables) != len(poses):
+                raise InvalidPath("must have one cable per pose", f"{where}.{ck}")
+        fk = _first(data, ("contacts", "flags"))
+        fobj = data[fk] if fk is not None and isinstance(data[fk], Mapping) else data
+        flags = {}
+        for key in _CONTACT_KEYS:
+            if key in fobj:
+                col = fobj[key]
+                if isinstance(col, str | bytes) or not isinstance(col, Sequence):
+                    raise InvalidPath("must be a list of booleans", f"{where}.{key}")
+                flags[key] = [bool(b) for b in col]
+    for key, col in flags.items():
+        if len(col) != len(poses):
+            raise InvalidPath("must have one flag per step", f"{where}.{key}")
+    if not poses:
+        raise InvalidPath("the trace has no steps", f"{where}.steps")
+    return TraceView(
+        poses=tuple(poses),
+        cables=tuple(cables),
+        flags={k: tuple(v) for k, v in flags.items()},
+    )
+
+
+# ---------------------------------------------------------------------------------------
+# Drawing
+# ---------------------------------------------------------------------------------------
+
+
+def _snapshot_indices(n_steps: int, k: int) -> list[int]:
+    """``k`` step indices evenly spread over ``n_steps``, first and last included."""
+    if k <= 0 or n_steps == 0:
+        return []
+    if k == 1:
+        return [n_steps - 1]
+    return sorted({round(i * (n_steps - 1) / (k - 1)) for i in range(k)})
+
+
+def render_png(
+    problem: Problem,
+    out: str | Path,
+    *,
+    path: Sequence[Point] | None = None,
+    paths: Sequence[tuple[str, Sequence[Point]]] = (),
+    trace: TraceView | None = None,
+    options: RenderOptions = RenderOptions(),
+) -> Path:
+    """Draw ``problem`` (and ``path``, ``trace``) to the PNG file ``out``.
+
+    Args:
+        problem: the validated problem.
+        out: the PNG file to write (its folder must exist).
+        path: a given or reference path, start to goal [m], drawn in red.
+        paths: more ``(label, path)`` pairs to compare (as the paper's Fig. 5 D), drawn in
+            green, blue, orange, purple, ... (the paper: Dijkstra green, Voronoi blue).
+        trace: a tracking trace (:func:`trace_from_dict`): tracked path and snapshots.
+        options: image size and what to draw.
+
+    Returns:
+        The path of the written file. The image is exactly ``options.width`` x
+        ``options.height`` pixels.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Circle, Patch
+    from matplotlib.patches import Polygon as MplPolygon
+    from matplotlib.patches import Rectangle as MplRectangle
+    from matplotlib.patheffects import withStroke
+
+    o = options
+    fig = Figure(figsize=(o.width / o.dpi, o.height / o.dpi), dpi=o.dpi)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    w, h = problem.map.width, problem.map.height
+    r = problem.robot.radius
+    fs = max(6.0, min(11.0, 9.0 * min(o.width, o.height) / 800.0))
+
+    # map: the edges are walls
+    ax.add_patch(MplRectangle((0, 0), w, h, fill=False, lw=2.0, ec="black", zorder=5))
+    for k, (ob, anchor) in enumerate(zip(problem.map.obstacles, problem.map.anchors, strict=True)):
+        patch: Patch
+        if isinstance(ob, Rectangle):
+            patch = MplRectangle(
+                ob.min, ob.max[0] - ob.min[0], ob.max[1] - ob.min[1], fc="0.45", ec="0.15"
+            )
+        else:
+            patch = MplPolygon(ob.vertices, closed=True, fc="0.45", ec="0.15")
+        patch.set_zorder(2)
+        ax.add_patch(patch)
+        if o.rays:
+            ax.plot(
+                [anchor[0], anchor[0]],
+                [anchor[1], h],
+                ls="--",
+                lw=0.8,
+                color="tab:cyan",
+                alpha=0.9,
+                zorder=1,
+            )
+            # the id sits on the anchor, white with a dark outline: readable on the
+            # obstacle and, for obstacles smaller than the label, on the background
+            ax.text(
+                anchor[0],
+                anchor[1],
+                str(k + 1),
+                ha="center",
+                va="center",
+                color="white",
+                fontsize=fs * 0.85,
+                fontweight="bold",
+                zorder=8,
+                path_effects=[withStroke(linewidth=2.0, foreground="black")],
+            )
+
+    # current cable, base, start (robot disc + heading), goal flag
+    cable = problem.cable_polyline
+    ax.plot(*zip(*cable, strict=True), color="0.55", lw=1.6, zorder=3)
+    s = problem.start
+    ax.add_patch(Circle(s.xy, r, fill=False, ec="tab:blue", lw=1.2, zorder=4))
+    ax.plot(
+        [s.x, s.x + r * math.cos(s.theta)],
+        [s.y, s.y + r * math.sin(s.theta)],
+        color="tab:blue",
+        lw=1.2,
+        zorder=4,
+    )
+    ax.plot(*s.xy, "o", color="tab:blue", ms=6, zorder=7)
+    g = problem.goal
+    pole = 0.8 * max(r, 0.3)
+    ax.plot([g.x, g.x], [g.y, g.y + pole], color="darkred", lw=1.5, zorder=7)
+    ax.add_patch(
+        MplPolygon(
+            [(g.x, g.y + pole), (g.x + 0.55 * pole, g.y + 0.78 * pole), (g.x, g.y + 0.56 * pole)],
+            closed=True,
+            fc="red",
+            ec="darkred",
+            zorder=7,
+        )
+    )
+    ax.plot(*g.xy, "o", color="red", ms=4, zorder=7)
+    ax.plot(*problem.cable.base, "o", color="tab:green", ms=7, mec="darkgreen", zorder=7)
+
+    handles = [
+        Line2D([], [], marker="o", ls="", color="tab:blue", label="start"),
+        Line2D([], [], marker=">", ls="", color="red", label="goal"),
+        Line2D([], [], marker="o", ls="", color="tab:green", label="cable base"),
+        Line2D([], [], color="0.55", lw=1.6, label="cable"),
+    ]
+    if o.rays and problem.map.obstacles:
+        handles.append(Line2D([], [], color="tab:cyan", ls="--", lw=0.8, label="h-signature rays"))
+
+    drawn = ([("path", path)] if path is not None else []) + list(paths)
+    for j, (label, pts) in enumerate(drawn):
+        colour = _PATH_COLOURS[j % len(_PATH_COLOURS)]
+        ax.plot(*zip(*pts, strict=True), "-o", color=colour, lw=1.8, ms=3, zorder=5)
+        handles.append(Line2D([], [], color=colour, lw=1.8, marker="o", ms=3, label=label))
+
+    if trace is not None:
+        xs = [p.x for p in trace.poses]
+        ys = [p.y for p in trace.poses]
+        # dashed, so that the given path stays visible underneath where they coincide
+        ax.plot(xs, ys, color="tab:blue", lw=1.3, ls=(0, (4, 2)), zorder=6)
+        handles.append(
+            Line2D([], [], color="tab:blue", lw=1.3, ls=(0, (4, 2)), label="tracked path")
+        )
+        for key, colour, label in (
+            ("cable_obstacle", "tab:orange", "cable–obstacle contact"),
+            ("cable_robot", "tab:purple", "cable–robot contact"),
+        ):
+            hits = [i for i, b in enumerate(trace.flags.get(key, ())) if b]
+            if hits:
+                ax.plot(
+                    [xs[i] for i in hits],
+                    [ys[i] for i in hits],
+                    ".",
+                    color=colour,
+                    ms=4,
+                    zorder=6,
+                )
+                handles.append(Line2D([], [], marker=".", ls="", color=colour, label=label))
+        snaps = _snapshot_indices(len(trace.poses), o.snapshots)
+        for j, i in enumerate(snaps):
+            alpha = 0.35 + 0.65 * (j + 1) / len(snaps)
+            p = trace.poses[i]
+            if trace.cables:
+                ax.plot(
+                    *zip(*trace.cables[i], strict=True),
+                    color="0.35",
+                    lw=1.0,
+                    alpha=alpha,
+                    zorder=4,
+                )
+            ax.add_patch(
+                Circle(
+                    (p.x, p.y),
+                    r,
+                    fc=(0.12, 0.47, 0.71, 0.2 * alpha),
+                    ec=(0.0, 0.0, 0.5, alpha),
+                    lw=1.0,
+                    zorder=4,
+                )
+            )
+            ax.plot(
+                [p.x, p.x + r * math.cos(p.theta)],
+                [p.y, p.y + r * math.sin(p.theta)],
+                color="navy",
+                lw=1.0,
+                alpha=alpha,
+                zorder=4,
+            )
+        if snaps:
+            handles.append(
+                Line2D(
+                    [],
+                    [],
+                    marker="o",
+                    ls="",
+                    color="tab:blue",
+                    alpha=0.4,
+                    ms=9,
+                    label="robot + cable snapshots",
+                )
+            )
+
+    ax.set_xlim(-0.02 * w, 1.02 * w)
+    ax.set_ylim(-0.02 * h, 1.02 * h)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]", fontsize=fs)
+    ax.set_ylabel("y [m]", fontsize=fs)
+    ax.tick_params(labelsize=fs * 0.9)
+    ax.grid(alpha=0.2)
+    title = o.title
+    if title is None:
+        name = problem.name or "problem"
+        title = f"{name} (Scenario {problem.scenario}, cable {problem.cable.length:g} m)"
+    ax.set_title(title, fontsize=fs * 1.1)
+    ax.legend(
+        handles=handles,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.09),
+        ncol=4,
+        fontsize=fs * 0.85,
+        frameon=False,
+    )
+    fig.subplots_adjust(left=0.09, right=0.98, top=0.94, bottom=0.2)
+    target = Path(out)
+    fig.savefig(target, format="png", dpi=o.dpi)
+    return target

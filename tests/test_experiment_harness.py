@@ -1,0 +1,135 @@
+"""Experiment harness: the case list, resuming, the tables and the targets."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import pytest
+
+from tcfpp_core.experiment.cases import GROUPS, PAPER_TABLE2, RunSpec, build_specs
+from tcfpp_core.experiment.harness import (
+    _append,
+    completed_keys,
+    pending_specs,
+    read_rows,
+    run_experiment,
+)
+from tcfpp_core.experiment.report import check_targets, group_means, table2_markdown
+
+
+def test_twenty_cases_in_four_groups() -> None:
+    specs = build_specs(list(GROUPS), [0])
+    assert len(specs) == 20
+    assert len({s.key for s in specs}) == 20
+    assert {s.group for s in specs} == {"s1-dots", "s1-two-bars", "s2-dots", "s2-complex"}
+    assert [s.map_name for s in specs if s.group == "s2-complex"] == [
+        f"complex-{i}-s2" for i in range(1, 6)
+    ]
+    assert len(build_specs(list(GROUPS), [0, 1, 2])) == 60
+
+
+def test_variants() -> None:
+    assert RunSpec("s2-dots", "dots-1-s2", 0, "pcr-1.0").p_cr == -1.0
+    assert RunSpec("s2-dots", "dots-1-s2", 0, "pcr-0.0").p_cr == 0.0
+    assert RunSpec("s2-dots", "dots-1-s2", 0).p_cr is None
+    assert not RunSpec("s1-dots", "dots-1", 0, "no-ref").use_reference
+    assert RunSpec("s1-dots", "dots-1", 0).use_reference
+
+
+def _row(
+    key: str, group: str, method: str, L: float, co: float, cr: float, **kw: object
+) -> dict[str, object]:
+    row = {
+        "key": key,
+        "group": group,
+        "map": key.split(".")[0],
+        "variant": "default",
+        "seed": 0,
+        "method": method,
+        "L_path": L,
+        "N_co": co,
+        "N_cr": cr,
+    }
+    row.update(kw)
+    return row
+
+
+def test_resume_skips_finished_runs_only(tmp_path: Path) -> None:
+    csv_path = tmp_path / "runs.csv"
+    a = RunSpec("s1-dots", "dots-1", 0, timesteps=10)
+    b = RunSpec("s1-dots", "dots-2", 0, timesteps=10)
+    _append(csv_path, [_row(a.key, "s1-dots", "tcfpp", 9.0, 0.0, 0.0)])
+    _append(csv_path, [_row(b.key, "s1-dots", "tcfpp", 0, 0, 0, error="Boom")])
+    assert completed_keys(csv_path) == {a.key}
+    assert pending_specs([a, b], csv_path) == [b]
+    # A retried run's later row replaces the failed one.
+    _append(csv_path, [_row(b.key, "s1-dots", "tcfpp", 8.0, 1.0, 0.0)])
+    assert completed_keys(csv_path) == {a.key, b.key}
+    assert len(read_rows(csv_path)) == 2
+    with csv_path.open() as fh:
+        assert len(list(csv.DictReader(fh))) == 3
+
+
+def _synthetic() -> list[dict[str, str]]:
+    rows = []
+    for i, (d, t) in enumerate(((10.0, 11.0), (8.0, 11.0))):
+        k = f"dots-{i + 1}.default.t1.s0"
+        rows.append(_row(k, "s1-dots", "dijkstra", d, 6.0, 0.0))
+        rows.append(_row(k, "s1-dots", "voronoi", 14.0, 0.0, 2.0))
+        rows.append(
+            _row(
+                k,
+                "s1-dots",
+                "tcfpp",
+                t,
+                1.0 + i,
+                0.0,
+                planned_reached_goal="True" if i else "False",
+            )
+        )
+    return [{k: str(v) for k, v in r.items()} for r in rows]
+
+
+def test_group_means_by_hand() -> None:
+    means = group_means(_synthetic())
+    assert means["s1-dots"]["dijkstra"]["L_path"] == pytest.approx(9.0)
+    assert means["s1-dots"]["tcfpp"]["N_co"] == pytest.approx(1.5)
+    assert means["s1-dots"]["tcfpp"]["reached"] == 1
+    assert means["s1-dots"]["voronoi"]["n"] == 2
+    assert means["s2-dots"]["tcfpp"]["n"] == 0
+
+
+def test_targets_by_hand() -> None:
+    lines = check_targets(_synthetic())
+    assert lines[0].startswith("PASS: Scenario 1 (Dots)")  # 1.5 < 6
+    assert lines[1].startswith("N/A")
+    # 11 / 9 = 1.222: within +30 %.
+    assert any(line.startswith("PASS: TCFPP path +22.2%") for line in lines)
+    assert any(line.startswith("PASS: no N_cr") for line in lines)
+    assert any(line.startswith("FAIL: goal reached in 1/2") for line in lines)
+
+
+def test_table_shows_the_paper_beside_ours() -> None:
+    table = table2_markdown(_synthetic())
+    assert f"9.00 ({PAPER_TABLE2['s1-dots']['dijkstra'][0]:g})" in table
+    assert "2 (1 reached)" in table
+
+
+def test_end_to_end_tiny_run_and_resume(tmp_path: Path) -> None:
+    # 300 steps: below learning_starts, so the policy is untrained and the baselines get the
+    # reference path's signature; the rows must say so.
+    spec = RunSpec("s1-two-bars", "two-bars-1", 0, timesteps=300)
+    csv_path = tmp_path / "runs.csv"
+    ran = run_experiment([spec], csv_path, tmp_path, tmp_path / "pol", jobs=1)
+    assert ran == 1
+    rows = read_rows(csv_path)
+    assert {r["method"] for r in rows} == {"dijkstra", "voronoi", "tcfpp"}
+    by = {r["method"]: r for r in rows}
+    assert not by["dijkstra"]["error"], by["dijkstra"]["error"]
+    assert by["dijkstra"]["signature_source"] in ("tcfpp", "reference")
+    if by["tcfpp"]["planned_reached_goal"] != "True":
+        assert by["dijkstra"]["signature_source"] == "reference"
+    assert float(by["dijkstra"]["L_path"]) < float(by["voronoi"]["L_path"])
+    assert (tmp_path / "paths" / f"{spec.key}.json").exists()
+    assert run_experiment([spec], csv_path, tmp_path, tmp_path / "pol", jobs=1) == 0

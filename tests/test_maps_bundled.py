@@ -1,0 +1,153 @@
+"""The bundled maps (issue 2 item 7) and the ``tcfpp_core.maps`` API."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+from importlib import resources
+
+import pytest
+import shapely
+
+from tcfpp_core.exceptions import InvalidOption, TcfppError
+from tcfpp_core.maps import FAMILIES, MapInfo, list_maps, load_map_dict, load_problem
+from tcfpp_core.maps._build import build_all
+from tcfpp_core.problem import Problem, problem_from_dict, problem_to_dict
+
+SCENARIO1 = [f"{fam}-{i}" for fam in FAMILIES for i in range(1, 6)]
+
+
+def test_fifteen_scenario1_maps_in_paper_order() -> None:
+    infos = [i for i in list_maps() if i.scenario == 1]
+    assert [i.name for i in infos] == SCENARIO1
+    assert [i.family for i in infos] == [n.rsplit("-", 1)[0] for n in SCENARIO1]
+    assert all(i.description for i in infos)
+
+
+def test_map_info_is_frozen() -> None:
+    info = list_maps()[0]
+    assert isinstance(info, MapInfo)
+    with pytest.raises(AttributeError):
+        info.name = "x"  # type: ignore[misc]
+    assert info.to_dict() == {
+        "name": "dots-1",
+        "family": "dots",
+        "scenario": 1,
+        "description": info.description,
+    }
+
+
+def test_scenario2_files_are_listed_with_their_family() -> None:
+    s2 = [i for i in list_maps() if i.scenario == 2]
+    folder = resources.files("tcfpp_core.maps").joinpath("data", "scenario2")
+    on_disk = (
+        sorted(e.name[:-5] for e in folder.iterdir() if e.name.endswith(".json"))
+        if folder.is_dir()
+        else []
+    )
+    assert sorted(i.name for i in s2) == on_disk
+    for info in s2:
+        assert info.name.endswith("-s2")
+        assert info.family in FAMILIES
+        assert load_problem(info.name).scenario == 2
+
+
+@pytest.mark.parametrize("name", SCENARIO1)
+def test_bundled_map_is_a_sensible_problem(name: str) -> None:
+    data = load_map_dict(name)
+    p = load_problem(name)
+    assert isinstance(p, Problem)
+    assert p.name == name
+    assert p.scenario == 1 and "nodes" not in data["cable"]
+    assert (p.map.width, p.map.height) == (10.0, 10.0)
+    assert p.robot.radius == 0.5
+    family = name.rsplit("-", 1)[0]
+    n = len(p.map.obstacles)
+    if family == "dots":
+        assert 9 <= n <= 20
+        # small squares, 0.5 - 0.9 m
+        for ob in p.map.obstacles:
+            w, h = ob.max[0] - ob.min[0], ob.max[1] - ob.min[1]  # type: ignore[union-attr]
+            assert w == pytest.approx(h) and 0.5 - 1e-9 <= w <= 0.9 + 1e-9
+    elif family == "two-bars":
+        assert n == 2
+        # the two bars touch opposite walls and leave one passage 1.2 - 2 m wide
+        a, b = p.map.shapes
+        assert 1.2 <= a.distance(b) <= 2.0
+    else:
+        assert n >= 5
+        kinds = {type(o).__name__ for o in p.map.obstacles}
+        assert kinds == {"Rectangle", "Polygon"}
+    # the goal is several metres away and not in line of sight of the start
+    assert math.dist(p.start.xy, p.goal.xy) >= 5.0
+    sight = shapely.LineString([p.start.xy, p.goal.xy]).buffer(p.robot.radius)
+    assert any(sight.intersects(s) for s in p.map.shapes)
+    # the base is near the start (the straight cable was checked by problem_from_dict)
+    assert math.dist(p.cable.base, p.start.xy) <= 2.5
+    assert 12.0 <= p.cable.length <= 18.0
+
+
+def test_complex_family_has_triangles_pentagons_and_non_convex_polygons() -> None:
+    counts = {"triangle": 0, "pentagon": 0, "non-convex": 0}
+    for i in range(1, 6):
+        for ob in load_problem(f"complex-{i}").map.obstacles:
+            if type(ob).__name__ != "Polygon":
+                continue
+            shape = ob.shape
+            if len(ob.vertices) == 3:
+                counts["triangle"] += 1
+            if len(ob.vertices) == 5:
+                counts["pentagon"] += 1
+            if shape.convex_hull.area > shape.area + 1e-9:
+                counts["non-convex"] += 1
+    assert all(v >= 3 for v in counts.values()), counts
+
+
+def test_dots_maps_share_a_15_m_cable_benchmark_map() -> None:
+    # the simulator benchmark (issue 3) uses a Dots map with a 15 m cable
+    assert load_problem("dots-1").cable.length == 15.0
+
+
+def test_committed_files_match_the_generator() -> None:
+    built = {m["name"]: m for m in build_all()}
+    assert sorted(built) == sorted(SCENARIO1)
+    for name, data in built.items():
+        assert load_map_dict(name) == json.loads(json.dumps(data))
+
+
+@pytest.mark.parametrize("name", SCENARIO1)
+def test_round_trip(name: str) -> None:
+    p = load_problem(name)
+    assert problem_from_dict(problem_to_dict(p)) == p
+
+
+def test_load_map_dict_returns_a_fresh_copy() -> None:
+    d = load_map_dict("dots-1")
+    d["map"]["obstacles"].clear()
+    assert len(load_map_dict("dots-1")["map"]["obstacles"]) == 9
+
+
+@pytest.mark.parametrize("name", ["dots-0", "dots-6", "nope", "", "../problem", "DOTS-1"])
+def test_unknown_name(name: str) -> None:
+    for fn in (load_map_dict, load_problem):
+        with pytest.raises(InvalidOption) as info:
+            fn(name)
+        assert info.value.field == "name"
+        assert isinstance(info.value, TcfppError)
+
+
+@pytest.mark.parametrize("name", SCENARIO1)
+def test_bundled_map_goal_is_reachable_with_its_cable(name: str) -> None:
+    # Algorithm 2 (the homotopy teammate's code) is the judge of "a sensible problem":
+    # a feasible reference path exists, longer than the straight start-goal segment
+    # (obstacles are in the way) and within the cable length.
+    reference = pytest.importorskip("tcfpp_core.homotopy.reference")
+    p = load_problem(name)
+    result = reference.compute_reference_path(p)
+    assert result.feasible, name
+    path = result.reference_path
+    assert path is not None
+    assert path[0] == pytest.approx(p.start.xy) and path[-1] == pytest.approx(p.goal.xy)
+    length = sum(math.dist(a, b) for a, b in itertools.pairwise(path))
+    assert math.dist(p.start.xy, p.goal.xy) + 0.05 < length < p.cable.length

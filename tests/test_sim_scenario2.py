@@ -1,0 +1,82 @@
+"""Scenario 2 generation: settled cables, the bundled files, reproducibility."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import pytest
+
+from tcfpp_core.maps import list_maps, load_map_dict, load_problem
+from tcfpp_core.problem import Polygon, Rectangle, WorldMap, problem_from_dict
+from tcfpp_core.sim.scenario2 import SCENARIO2_SOURCES, main, settle_cable
+from tcfpp_core.sim.simulator import attach_point
+
+WMAP = WorldMap(
+    10.0, 10.0, (Rectangle((4.0, 4.0), (6.0, 6.0)), Polygon(((7.0, 1.0), (9.0, 1.0), (8.0, 3.0))))
+)
+
+
+def _valid(nodes: tuple[tuple[float, float], ...], length: float = 30.0) -> None:
+    start = nodes[-1]
+    problem_from_dict(
+        {
+            "map": {
+                "width": 10.0,
+                "height": 10.0,
+                "obstacles": [
+                    {"type": "rectangle", "min": [4.0, 4.0], "max": [6.0, 6.0]},
+                    {"type": "polygon", "vertices": [[7.0, 1.0], [9.0, 1.0], [8.0, 3.0]]},
+                ],
+            },
+            "start": {"x": start[0], "y": start[1]},
+            "goal": {"x": 1.0, "y": 9.0},
+            "cable": {"base": list(nodes[0]), "length": length, "nodes": [list(p) for p in nodes]},
+        }
+    )
+
+
+@pytest.mark.parametrize(
+    "cable",
+    [
+        [(1.0, 5.0), (9.0, 5.0)],  # straight through the box
+        [(1.0, 5.0), (5.0, 5.5), (9.0, 5.0)],  # a node inside the box
+        [(1.0, 1.0), (9.5, 2.0)],  # through the triangle
+        [(3.0, 3.0), (7.0, 7.0)],  # corner to corner of the box
+    ],
+)
+def test_settled_cable_is_accepted_and_keeps_its_ends(cable: list[tuple[float, float]]) -> None:
+    with pytest.raises(Exception, match="crosses obstacle"):
+        _valid(tuple(cable))
+    settled = settle_cable(WMAP, cable)
+    assert settled[0] == cable[0] and settled[-1] == cable[-1]
+    _valid(settled)
+    # the detour hugs the obstacle: no longer than going round its bounding box
+    length = sum(math.dist(a, b) for a, b in itertools.pairwise(settled))
+    assert length < sum(math.dist(a, b) for a, b in itertools.pairwise(cable)) + 4.1
+
+
+def test_a_free_cable_is_unchanged() -> None:
+    cable = ((1.0, 1.0), (1.0, 9.0), (3.0, 9.0))
+    assert settle_cable(WMAP, cable) == cable
+
+
+def test_bundled_scenario2_problems_are_valid_and_listed() -> None:
+    listed = {m.name: m for m in list_maps()}
+    for src in SCENARIO2_SOURCES:
+        name = f"{src}-s2"
+        assert listed[name].scenario == 2
+        p = load_problem(name)
+        p1 = load_problem(src)
+        assert p.map == p1.map and p.cable.base == p1.cable.base
+        assert p.cable.length == p1.cable.length
+        nodes = p.cable.nodes
+        assert nodes is not None and nodes[0] == p.cable.base
+        # the cable ends at the robot's rear (its attachment point)
+        ax, ay = attach_point(p.start.x, p.start.y, p.start.theta, p.robot.radius)
+        assert math.dist(nodes[-1], (ax, ay)) < 1e-5
+        assert load_map_dict(name)["name"] == name
+
+
+def test_generator_reproduces_the_bundled_files() -> None:
+    assert main(["--check"]) == 0
