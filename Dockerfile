@@ -9,9 +9,8 @@ ENV PYTHONDONTWRITEBYTECODE=1 \
 
 WORKDIR /app
 
-# torch is pinned to the CPU wheel (a looser pin would pull a multi-GB CUDA build).
-RUN pip install --index-url https://download.pytorch.org/whl/cpu "torch==2.13.0" \
-    || pip install "torch==2.13.0"
+# torch is pinned exactly, as in ./dev (a looser pin would pull a multi-GB CUDA build).
+RUN pip install "torch==2.13.0"
 
 COPY pyproject.toml README.md ./
 COPY tcfpp_core ./tcfpp_core

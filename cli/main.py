@@ -79,11 +79,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         # Only the chosen command's module is imported on the normal path.
         if args_list and args_list[0] in COMMANDS and _available(args_list[0]):
             name = args_list[0]
-            parser = _Parser(prog=f"tcfpp {name}", description=COMMANDS[name][1])
+            sub = _Parser(prog=f"tcfpp {name}", description=COMMANDS[name][1])
             module = importlib.import_module(COMMANDS[name][0])
-            module.add_arguments(parser)
-            args = parser.parse_args(args_list[1:])
-            return int(module.run(args))
+            module.add_arguments(sub)
+            return int(module.run(sub.parse_args(args_list[1:])))
         parser = build_parser()
         args = parser.parse_args(args_list)
         if args.command is None:

@@ -401,13 +401,21 @@ class JobStore:
         """Record that the job's message was published."""
         self._r.hset(self._k.job(job_id), "dispatched_at", _fmt(_now()))
 
-    def fail_undispatched(self, job_id: str, tenant: str, message: str) -> None:
-        """Fail a queued job whose message could not be published."""
+    def fail_undispatched(
+        self, job_id: str, tenant: str, message: str, idempotency_key_hash: str | None
+    ) -> None:
+        """Fail a queued job whose message could not be published.
+
+        Its Idempotency-Key is released, so that the client's retry creates a new job
+        rather than being handed the failed one.
+        """
         err = json.dumps({"type": "dispatch_failed", "message": message})
         self._fail_queued(
             keys=self._finish_keys(job_id, tenant),
             args=[job_id, _fmt(_now()), self._retention_s, err],
         )
+        if idempotency_key_hash:
+            self._r.delete(self._k.idempotency(tenant, idempotency_key_hash))
 
     def fail_running(self, job_id: str, error: dict[str, Any]) -> bool:
         """Fail a running job regardless of its lease (its process was killed)."""

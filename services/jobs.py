@@ -142,7 +142,9 @@ def submit_job(
                 time_limit_s=time_limit + ctx.settings.hard_limit_margin_s,
             )
         except Exception as exc:
-            ctx.jobs.fail_undispatched(record.id, tenant, f"the broker did not accept it: {exc}")
+            ctx.jobs.fail_undispatched(
+                record.id, tenant, f"the broker did not accept it: {exc}", key_hash
+            )
             raise Unavailable("the job queue is unavailable; try again") from exc
         ctx.jobs.mark_dispatched(record.id)
     return job_view(ctx.jobs.get(record.id, tenant)), created

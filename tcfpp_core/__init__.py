@@ -14,8 +14,8 @@ from tcfpp_core.exceptions import (
 )
 from tcfpp_core.problem import (
     Cable,
-    Pose,
     Polygon,
+    Pose,
     Problem,
     Rectangle,
     Robot,

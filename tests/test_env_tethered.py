@@ -215,3 +215,27 @@ def test_bad_inputs_raise_typed_errors() -> None:
         RewardParams(r_goal=float("inf"))
     with pytest.raises(InvalidOption):
         SimParams(link_length=0.0)
+
+
+def test_random_rollouts_on_a_scenario2_map_keep_the_contract() -> None:
+    from tcfpp_core.maps import load_problem
+
+    problem = load_problem("complex-3-s2")
+    env = TetheredRobotEnv(problem, [problem.start.xy, (5.0, 9.0), problem.goal.xy])
+    rng = np.random.default_rng(11)
+    env.reset(seed=11)
+    seen_contact = False
+    for _ in range(1500):
+        obs, reward, terminated, truncated, info = env.step(int(rng.integers(3)))
+        assert env.observation_space.contains(obs)
+        assert math.isclose(reward, sum(_terms(info).values()), abs_tol=1e-12)
+        assert terminated == (info["reached_goal"] or info["collision"])
+        cable = np.asarray(env.cable)
+        assert tuple(cable[0]) == problem.cable.base
+        links = np.hypot(*np.diff(cable, axis=0).T)
+        np.testing.assert_allclose(links[1:], 0.2, atol=1e-9)
+        assert links.sum() <= problem.cable.length + 1e-9
+        seen_contact |= info["cable_robot"] or info["cable_obstacle"]
+        if terminated or truncated:
+            env.reset()
+    assert seen_contact  # the deployed cable is met on the way

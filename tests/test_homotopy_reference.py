@@ -151,6 +151,14 @@ def test_response_json_matches_the_contract() -> None:
     assert out["reference_path"][0] == [8.0, 5.0] and out["reference_path"][-1] == [2.0, 3.0]
 
 
+def test_exhausted_budget_is_reported_not_raised() -> None:
+    problem = problem_from_dict(_problem(length=9.0, nodes=WOUND))
+    result = compute_reference_path(problem, HomotopyParams(max_expansions=3))
+    assert not result.complete
+    assert result.current_cable_taut_length is None  # its own search ran out too
+    assert result.to_dict()["complete"] is False
+
+
 def test_not_connected_raises_no_path() -> None:
     data = _problem(length=12.0)
     data["map"]["obstacles"] = [{"type": "rectangle", "min": [4.0, 0.0], "max": [6.0, 10.0]}]
@@ -267,6 +275,34 @@ def test_yen_paths_are_valid_and_stored_under_their_signature() -> None:
         assert h_signature(path, p.map.anchors) == h
         assert path[0] == p.start.xy and path[-1] == p.goal.xy
         assert bool(space.clear(path[:-1], path[1:]).all())
+
+
+def test_yen_inverts_the_reverse_runs_and_keeps_the_shortest(monkeypatch) -> None:
+    # Algorithm 1 lines 4-25 with Yen's output fixed: start->goal gives a path below the
+    # obstacle; goal->start gives one above it (h = [-1] as run, so [1] start->goal) and
+    # a longer one below (same class as the first: not kept).
+    from tcfpp_core.homotopy import yen as yen_module
+
+    p = _small()
+    below = [(4, 6), (20, 6)]  # cell centres (0.9, 1.3), (4.1, 1.3)
+    above = [(20, 15), (4, 15)]  # (4.1, 3.1), (0.9, 3.1), right to left
+    low = [(20, 5), (4, 5)]  # (4.1, 1.1), (0.9, 1.1)
+
+    def fake(g, source, target, weight=None):
+        if source == "start":
+            yield ["start", *below, "goal"]
+        else:
+            yield ["goal", *above, "start"]
+            yield ["goal", *low, "start"]
+
+    monkeypatch.setattr(yen_module.nx, "shortest_simple_paths", fake)
+    d = enum_all_h_signatures(p.map, 0.3, p.start.xy, p.goal.xy, k=5)
+    assert set(d) == {(), (1,)}
+    for h, path in d.items():
+        assert path[0] == p.start.xy and path[-1] == p.goal.xy
+        assert h_signature(path, p.map.anchors) == h
+    assert max(y for _, y in d[(1,)]) > 2.9  # the goal->start path over the top
+    assert min(y for _, y in d[()]) == pytest.approx(1.3)  # not replaced by the y=1.1 one
 
 
 def test_yen_method_agrees_with_default_on_a_small_map() -> None:

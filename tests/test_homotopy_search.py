@@ -134,10 +134,29 @@ SMALL = WorldMap(
 RS = 0.3
 START, GOAL = (0.55, 2.45), (5.45, 2.35)
 
+# A non-convex (L-shaped) polygon next to a rectangle, start and goal on either side.
+SMALL_L = WorldMap(
+    6.0,
+    5.0,
+    (
+        Polygon(((1.5, 1.0), (3.1, 1.0), (3.1, 1.8), (2.3, 1.8), (2.3, 3.6), (1.5, 3.6))),
+        Rectangle((3.9, 2.3), (4.7, 3.3)),
+    ),
+)
+START_L, GOAL_L = (0.55, 1.45), (5.45, 3.85)
 
-def _grid_classes(clearance: float, bound: float, res: float = 0.1) -> dict[tuple, float]:
+CASES = [(SMALL, START, GOAL), (SMALL_L, START_L, GOAL_L)]
+
+
+def _grid_classes(
+    wmap: WorldMap,
+    start: tuple[float, float],
+    goal: tuple[float, float],
+    clearance: float,
+    bound: float,
+    res: float = 0.1,
+) -> dict[tuple, float]:
     """Shortest 8-connected grid path per class (own crossing code, own reduction)."""
-    wmap = SMALL
     nx_, ny_ = round(wmap.width / res), round(wmap.height / res)
     cx = (np.arange(nx_) + 0.5) * res
     cy = (np.arange(ny_) + 0.5) * res
@@ -173,9 +192,9 @@ def _grid_classes(clearance: float, bound: float, res: float = 0.1) -> dict[tupl
                 out.append(letter)
         return tuple(out)
 
-    s, g = cell(START), cell(GOAL)
+    s, g = cell(start), cell(goal)
     assert free[s] and free[g]
-    heap = [(math.dist(centre(s), GOAL), 0.0, s, ())]
+    heap = [(math.dist(centre(s), goal), 0.0, s, ())]
     closed: set = set()
     best: dict[tuple, float] = {}
     while heap:
@@ -203,22 +222,39 @@ def _grid_classes(clearance: float, bound: float, res: float = 0.1) -> dict[tupl
     return best
 
 
-def test_complete_against_brute_force_grid_search() -> None:
+@pytest.mark.parametrize(("wmap", "start", "goal"), CASES, ids=["three-obstacles", "l-shape"])
+def test_complete_against_brute_force_grid_search(wmap, start, goal) -> None:
     bound = 9.0
     default = {
-        c.h_signature: c.length for c in enumerate_classes(SMALL, RS, START, GOAL, bound=bound)
+        c.h_signature: c.length for c in enumerate_classes(wmap, RS, start, goal, bound=bound)
     }
-    assert len(default) >= 5
+    assert len(default) >= 3
     # Every class the grid finds keeping the circumradius clearance is found, and no
     # longer (a path with that clearance lies in our free space).
-    outer = _grid_classes(circumradius(RS, 4) + 1e-3, bound)
-    assert set(outer) <= set(default)
+    outer = _grid_classes(wmap, start, goal, circumradius(RS, 4) + 1e-3, bound)
+    assert outer and set(outer) <= set(default)
     for h, length in outer.items():
         assert default[h] <= length + 1e-9
     # Every class we find is realised on the grid at clearance RS, within the 8-connected
     # metric's overhead (<= 8.3% on straight runs) plus discretisation slack.
-    inner = _grid_classes(RS, bound * 1.09 + 0.4)
+    inner = _grid_classes(wmap, start, goal, RS, bound * 1.09 + 0.4)
     assert set(default) <= set(inner)
     for h, length in default.items():
         assert inner[h] <= length * 1.09 + 0.4
         assert inner[h] >= length - (circumradius(RS, 4) - RS) * 4 * math.pi - 1e-9
+
+
+def test_start_in_the_conservative_margin_is_joined_safely() -> None:
+    # Exactly R from the corner (6, 6), towards a vertex of the 16-gon (33.75 deg): valid
+    # for the problem model, but r' - r inside the grown obstacle. The path leaves
+    # through the nearest free point.
+    a = math.radians(33.75)
+    start = (6.0 + R * math.cos(a), 6.0 + R * math.sin(a))
+    grown = inflate_obstacle(ONE.shapes[0], R, 4)
+    assert grown.contains(shapely.Point(start))
+    found = list(enumerate_classes(ONE, R, start, (2.0, 5.0), bound=12.0))
+    assert {cp.h_signature for cp in found} == {(), (-1,)}
+    for cp in found:
+        assert cp.path[0] == start and cp.path[-1] == (2.0, 5.0)
+        assert math.dist(cp.path[0], cp.path[1]) <= circumradius(R, 4) - R + 1e-9
+        assert path_clearance(ONE, cp.path) >= R - 1e-6

@@ -140,3 +140,18 @@ def test_bad_inputs_name_the_field(tmp_path: Path) -> None:
     with pytest.raises(InvalidPath) as exc2:
         train_policy(ROOM, [(1.0, 1.5), (math.inf, 1.0)], TINY, out_path=tmp_path / "x")
     assert exc2.value.field == "reference_path[1]"
+
+
+@pytest.mark.slow
+def test_full_budget_on_dots_1_reaches_the_goal(tmp_path: Path) -> None:
+    """The paper's budget (300,000 steps, Table 1) on a bundled Dots map; minutes long."""
+    from tcfpp_core.homotopy.reference import compute_reference_path
+    from tcfpp_core.maps import load_problem
+
+    problem = load_problem("dots-1")
+    ref = compute_reference_path(problem)
+    assert ref.reference_path is not None
+    out = train_policy(problem, ref.reference_path, DQNParams(), out_path=tmp_path / "d1")
+    assert out.policy_path is not None
+    planned = plan_with_policy(out.policy_path, problem, ref.reference_path)
+    assert planned.reached_goal

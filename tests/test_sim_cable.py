@@ -143,3 +143,14 @@ def test_head_on_push_slides_the_cable_onto_the_reel() -> None:
     cable = sim.cable_array
     assert cable[:, 0].min() >= 1.0 - 1e-12
     np.testing.assert_allclose(cable[:, 1], 5.0, atol=1e-12)
+
+
+def test_turning_in_place_wraps_the_cable_round_the_body() -> None:
+    # the rim attachment keeps node N-2 outside the disc for small turns; from about
+    # 1 rad of in-place turning the first link wraps the body and Eq. 9 holds
+    sim = TetheredSim(_problem(start=(5.0, 5.0)))
+    flags = [sim.step(0.0, 2.0).cable_robot for _ in range(8)]
+    assert flags == [False] * 4 + [True] * 4
+    # skipping the first three nodes at the robot end ignores that wrap
+    sim = TetheredSim(_problem(start=(5.0, 5.0)), SimParams(cr_excluded_nodes=3))
+    assert not any(sim.step(0.0, 2.0).cable_robot for _ in range(8))

@@ -116,3 +116,10 @@ def test_robot_collision_touching_is_allowed_overlap_is_not() -> None:
     assert robot_collision(6.0, 4.6, 0.5, *args) == (True, False)
     assert robot_collision(0.4, 8.0, 0.5, *args) == (False, True)  # crosses the map edge
     assert robot_collision(0.5, 8.0, 0.5, *args) == (False, False)
+
+
+def test_eq9_can_skip_more_nodes_at_the_robot_end() -> None:
+    nodes = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])
+    assert cable_robot_contact(nodes, 3, 1.0, 0.2, 0.5, 1)
+    assert not cable_robot_contact(nodes, 3, 1.0, 0.2, 0.5, 2)  # nodes 1 and 2 skipped
+    assert cable_robot_contact(nodes, 3, 0.0, 0.2, 0.5, 2)

@@ -165,3 +165,18 @@ def test_cli_simulate_bad_path_exits_2_with_one_line(
     assert captured.out == "" and captured.err.count("\n") == 1 and "path[1]" in captured.err
     path.write_text(json.dumps([[2.0, 5.0]]))
     assert main(["simulate", str(prob), "--path", str(path)]) == 2
+
+
+def test_long_runs_are_bounded_and_their_trace_is_strided() -> None:
+    # a 200-point zigzag: ~1.6 km of path, so the default time limit is capped at 3600 s
+    zigzag = [(1.0 + 12.0 * (i % 2), 5.0) for i in range(200)]
+    ev = evaluate_path(_problem(length=1e4), zigzag, SimParams(time_limit=None), True)
+    assert ev.trace is not None
+    m = ev.metrics
+    assert m.time_s <= 3600.0 + 1e-9
+    stride = ev.trace["stride"]
+    assert stride == 8  # ceil(36000 / 5000)
+    steps = ev.trace["steps"]
+    assert len(steps) <= 5002
+    assert math.isclose(steps[-1]["t"], m.time_s)
+    assert math.isclose(steps[1]["t"], stride * 0.1)

@@ -79,4 +79,5 @@ def test_bundled_scenario2_problems_are_valid_and_listed() -> None:
 
 
 def test_generator_reproduces_the_bundled_files() -> None:
-    assert main(["--check"]) == 0
+    # Depends on the reference-path code too: after changing it, regenerate the files.
+    assert main(["--check"]) == 0, "stale: run python -m tcfpp_core.sim.scenario2"

@@ -130,7 +130,6 @@ class TetheredRobotEnv(gym.Env[np.ndarray, np.int64]):
         self.action_space = spaces.Discrete(3)
         self._goal = problem.goal.xy
         self._steps = 0
-        self._done = False
 
     # -- helpers ---------------------------------------------------------------------------
 
@@ -173,7 +172,6 @@ class TetheredRobotEnv(gym.Env[np.ndarray, np.int64]):
         self._sim.reset()
         self._reached[:] = False
         self._steps = 0
-        self._done = False
         x, y, _ = self._sim.pose
         d, _ = _guide_step(self.waypoints, self._reached, float(x), float(y), self.waypoint_radius)
         return self._obs(), {"pose": self.pose, "d_nearest": d, "n_ref": self.n_ref}

@@ -19,7 +19,7 @@ from typing import Any
 from tcfpp_core._types import HSignature, Polyline
 from tcfpp_core.experiment.cases import RunSpec
 
-__all__ = ["CSV_FIELDS", "run_spec"]
+__all__ = ["CSV_FIELDS", "EXPERIMENT_GOAL_TOLERANCE", "run_spec"]
 
 CSV_FIELDS = (
     "key",
@@ -40,6 +40,8 @@ CSV_FIELDS = (
     "signature_source",
     "train_s",
     "steps_per_s",
+    "train_episodes",
+    "train_goal_rate",
     "error",
 )
 """Columns of the results CSV (one row per run and method)."""
@@ -60,6 +62,20 @@ def _metrics_row(problem: Any, path: Polyline) -> dict[str, Any]:
         "N_cr": float(m.n_cr_per_min),
         "time_s": float(m.time_s),
     }
+
+
+EXPERIMENT_GOAL_TOLERANCE = 0.5
+"""Goal tolerance [m] of the training environment in the experiment: the robot radius, i.e.
+the goal lies under the robot's disc. The simulator's default (0.25 m) is close to the
+0.2 m state grid, and in our first runs greedy policies that had found the route passed
+0.3–0.4 m from the goal and went on (see ``docs/results.md``). Tracking (the metrics)
+keeps the simulator's default; the planned path ends on the goal itself."""
+
+
+def _env_sim() -> Any:
+    from tcfpp_core.sim.params import SimParams
+
+    return SimParams(goal_tolerance=EXPERIMENT_GOAL_TOLERANCE)
 
 
 def _reward_for(spec: RunSpec) -> Any:
@@ -101,6 +117,7 @@ def run_spec(spec: RunSpec, out_dir: Path, policy_dir: Path) -> tuple[list[dict[
         record["reference_path"] = [list(p) for p in ref_path]
         record["reference_h_signature"] = list(ref.h_signature or ())
         reward = _reward_for(spec)
+        sim = _env_sim()
         params = DQNParams(total_timesteps=spec.timesteps)
         t0 = time.monotonic()
         outcome = train_policy(
@@ -109,6 +126,7 @@ def run_spec(spec: RunSpec, out_dir: Path, policy_dir: Path) -> tuple[list[dict[
             params,
             seed=spec.seed,
             reward=reward,
+            sim=sim,
             use_reference=spec.use_reference,
             out_path=policy_dir / f"{spec.key}.zip",
             progress_interval_s=5.0,
@@ -120,6 +138,7 @@ def run_spec(spec: RunSpec, out_dir: Path, policy_dir: Path) -> tuple[list[dict[
             problem,
             ref_path,
             reward=reward,
+            sim=sim,
             use_reference=spec.use_reference,
         )
         sig: HSignature
@@ -142,6 +161,8 @@ def run_spec(spec: RunSpec, out_dir: Path, policy_dir: Path) -> tuple[list[dict[
                     planned_reached_goal=planned.reached_goal,
                     train_s=round(train_s, 2),
                     steps_per_s=round(outcome.progress.steps_per_s, 1),
+                    train_episodes=outcome.progress.episodes,
+                    train_goal_rate=outcome.progress.goal_reached_rate,
                     h_signature=json.dumps(list(planned.h_signature)),
                 )
             if method in paths:

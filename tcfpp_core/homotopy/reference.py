@@ -165,7 +165,9 @@ class ReferencePathResult:
         required_cable_length: taut length of that cable [m], or ``None``.
         cable_length: ``cable.length`` [m].
         current_cable_h_signature: class of the current cable (base→start).
-        current_cable_taut_length: taut length of the current cable [m] (default method).
+        current_cable_taut_length: taut length of the current cable [m] (default method;
+            ``None`` when its search ran out of budget: the deployed length then bounds
+            the searches instead).
         candidates: every examined candidate, in order of length.
         message: ``None``, or the advice when infeasible.
         complete: the search covered every class within ``search_bound`` (default) or
@@ -315,11 +317,17 @@ def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
     budget = params.max_expansions
     robot_graph = visibility_graph(wmap, radius, params.quad_segs)
     cable_graph = visibility_graph(wmap, 0.0, params.quad_segs)
+    taut_known: float | None
     try:
         taut_path = shortest_path_in_class(wmap, 0.0, base, start, h_c, max_expansions=budget)
-    except NoPath as exc:  # pragma: no cover - the cable itself realises its class
-        raise NoPath(f"the current cable's class has no taut path: {exc.message}", "cable") from exc
-    taut = sum(math.dist(a, b) for a, b in itertools.pairwise(taut_path))
+        taut = sum(math.dist(a, b) for a, b in itertools.pairwise(taut_path))
+        taut_known = taut
+    except NoPath:
+        # Only when the budget ran out (the cable itself realises its class). The deployed
+        # length is an upper bound on the taut one, and every bound below stays valid
+        # (only wider) with an upper bound in place of T.
+        taut = sum(math.dist(a, b) for a, b in itertools.pairwise(cable))
+        taut_known = None
     bound = taut + problem.cable.length + params.bound_margin
     robot_it = ClassEnumerator(robot_graph, start, goal, bound=bound, max_expansions=budget)
     cable_lengths = _CableLengths(
@@ -357,7 +365,7 @@ def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
             ).required(g, cap=math.inf)
             ok = req is not None and req < problem.cable.length
             cands.append(Candidate(first.h_signature, first.length, g, req, ok, first.path))
-    result = _result(problem, "default", h_c, taut, cands, complete, bound)
+    result = _result(problem, "default", h_c, taut_known, cands, complete, bound)
     if result.feasible or not complete:
         return result
     # Certificate: every feasible class has a thin start->goal path shorter than
@@ -394,7 +402,7 @@ def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
             ).required(g, cap=math.inf)
             ok = req is not None and req < problem.cable.length
             cands.append(Candidate(cp.h_signature, cp.length, g, req, ok, cp.path))
-            return _result(problem, "default", h_c, taut, cands, complete, bound)
+            return _result(problem, "default", h_c, taut_known, cands, complete, bound)
     return dataclasses.replace(result, proof="bounded", thin_only_classes=tuple(thin_only))
 
 

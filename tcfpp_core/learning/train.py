@@ -376,6 +376,7 @@ def train_policy(
         "timesteps": final.timesteps,
         "episodes": final.episodes,
         "elapsed_s": final.elapsed_s,
+        "final_progress": final.to_dict(),
         "versions": _versions(),
     }
     if callback.cancelled:

@@ -96,9 +96,12 @@ def cable_step(
     # Take-up: Eq. 6 keeps every link at ℓ, so a robot driving into its cable pushes the
     # chain along itself; where the chain folds back at node 1 (pushed past the base), the
     # reel takes node 1 up. Without this the pushed cable would slide through the base.
-    while n > 2 and (nodes[1, 0] - bx) * (nodes[2, 0] - nodes[1, 0]) + (nodes[1, 1] - by) * (
-        nodes[2, 1] - nodes[1, 1]
-    ) < 0.0:
+    while (
+        n > 2
+        and (nodes[1, 0] - bx) * (nodes[2, 0] - nodes[1, 0])
+        + (nodes[1, 1] - by) * (nodes[2, 1] - nodes[1, 1])
+        < 0.0
+    ):
         for j in range(1, n - 1):
             nodes[j, 0] = nodes[j + 1, 0]
             nodes[j, 1] = nodes[j + 1, 1]

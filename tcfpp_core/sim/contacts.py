@@ -287,10 +287,16 @@ def cable_obstacle_hits(
 
 
 @njit(cache=True)
-def cable_robot_contact(nodes: FloatArray, n: int, x: float, y: float, r: float) -> bool:
-    """Eq. 9: whether a node ``i = 0 … N-2`` lies within ``r`` of the robot centre."""
+def cable_robot_contact(
+    nodes: FloatArray, n: int, x: float, y: float, r: float, excluded: int = 1
+) -> bool:
+    """Eq. 9: whether a node ``i = 0 … N-1-excluded`` lies within ``r`` of the robot centre.
+
+    ``excluded`` nodes at the robot end are skipped; the paper's Eq. 9 skips one, node
+    ``N-1`` (the attachment point).
+    """
     r2 = r * r
-    for i in range(n - 1):  # node N-1 is the attachment point, excluded
+    for i in range(n - excluded):  # node N-1 is the attachment point, excluded
         dx = nodes[i, 0] - x
         dy = nodes[i, 1] - y
         if dx * dx + dy * dy <= r2:

@@ -9,14 +9,16 @@ cable for ``TETHER_STALL_STEPS`` consecutive steps.
 The optional trace (``record_trace=True``) is JSON-able::
 
     {"dt": 0.1, "robot_radius": 0.5, "attach_offset": 0.5, "link_length": 0.2,
-     "cable_length": 15.0,
+     "cable_length": 15.0, "stride": 1,
      "steps": [{"t": 0.0, "pose": [x, y, theta], "cable": [[x, y], ...],
                 "cable_obstacle": false, "cable_robot": false,
                 "robot_obstacle": false, "out_of_map": false, "tether_limit": false},
                ...]}
 
-``steps[0]`` is the initial state (its flags evaluated without motion), ``steps[k]`` the
-state after step ``k``; cable nodes run base first, attachment point last.
+``steps[0]`` is the initial state (its flags evaluated without motion), then the state
+after every ``stride``-th step (``stride`` = 1 unless the time limit allows more than
+:data:`MAX_TRACE_STEPS` steps) and after the last step; ``t`` is the simulated time [s].
+Cable nodes run base first, attachment point last.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from tcfpp_core._types import Point, Polyline
+from tcfpp_core.exceptions import InvalidOption
 from tcfpp_core.problem import Problem
 from tcfpp_core.sim.metrics import Metrics, per_minute
 from tcfpp_core.sim.params import DEFAULT_SIM, SimParams
@@ -36,7 +39,20 @@ from tcfpp_core.sim.paths import path_length, validate_path
 from tcfpp_core.sim.pursuit import pursuit_command
 from tcfpp_core.sim.simulator import StepFlags, TetheredSim
 
-__all__ = ["TETHER_STALL_STEPS", "Evaluation", "default_time_limit", "evaluate_path"]
+__all__ = [
+    "MAX_TIME_LIMIT",
+    "MAX_TRACE_STEPS",
+    "TETHER_STALL_STEPS",
+    "Evaluation",
+    "default_time_limit",
+    "evaluate_path",
+]
+
+MAX_TIME_LIMIT = 3600.0
+"""Largest tracking time [s] (bounds the work for any input path)."""
+
+MAX_TRACE_STEPS = 5000
+"""Most entries a trace holds; longer runs record every ``stride``-th step."""
 
 TETHER_STALL_STEPS = 20
 """Consecutive tether-limited steps (2 s at Δt = 0.1 s) after which tracking gives up."""
@@ -68,10 +84,11 @@ class Evaluation:
 
 
 def default_time_limit(length: float, params: SimParams) -> float:
-    """Tracking time limit [s]: ``params.time_limit`` or ``3 · L_path / speed + 30``."""
+    """Tracking time limit [s]: ``params.time_limit``, else ``3 · L_path / speed + 30``
+    capped at :data:`MAX_TIME_LIMIT`."""
     if params.time_limit is not None:
         return params.time_limit
-    return 3.0 * length / params.speed + 30.0
+    return min(3.0 * length / params.speed + 30.0, MAX_TIME_LIMIT)
 
 
 def _trace_step(sim: TetheredSim, t: float, flags: StepFlags) -> dict[str, Any]:
@@ -105,7 +122,10 @@ def evaluate_path(
     Raises:
         InvalidPath: fewer than two points (field ``path``), a non-finite or malformed point
             or one outside the map (field ``path[i]``).
+        InvalidOption: ``params`` is not a :class:`SimParams`.
     """
+    if not isinstance(params, SimParams):
+        raise InvalidOption("must be a SimParams (see sim_params_from_dict)", "params")
     pts = validate_path(path, problem.map, "path")
     arr = np.asarray(pts, dtype=np.float64)
     length = path_length(pts)
@@ -113,7 +133,9 @@ def evaluate_path(
     end = pts[-1]
     tol = params.goal_tolerance
     max_steps = math.ceil(default_time_limit(length, params) / params.dt - 1e-9)
+    stride = max(1, math.ceil(max_steps / MAX_TRACE_STEPS))
     trace_steps: list[dict[str, Any]] | None = None
+    pending: StepFlags | None = None
     if record_trace:
         trace_steps = [_trace_step(sim, 0.0, sim.contacts())]
     pose = sim.pose
@@ -154,10 +176,15 @@ def evaluate_path(
             stall = 0
         used = max(used, sim.deployed_length)
         if trace_steps is not None:
-            trace_steps.append(_trace_step(sim, steps * params.dt, flags))
+            if steps % stride == 0:
+                trace_steps.append(_trace_step(sim, steps * params.dt, flags))
+            else:
+                pending = flags  # recorded at the end if this is the last step
         if stall >= TETHER_STALL_STEPS:
             termination = "tether_limit"
             break
+    if trace_steps is not None and pending is not None and steps % stride != 0:
+        trace_steps.append(_trace_step(sim, steps * params.dt, pending))
     time_s = steps * params.dt
     fx, fy, fth = (float(v) for v in pose)
     gx, gy = problem.goal.xy
@@ -187,6 +214,7 @@ def evaluate_path(
             "attach_offset": sim.offset,
             "link_length": params.link_length,
             "cable_length": sim.length,
+            "stride": stride,
             "steps": trace_steps,
         }
     return Evaluation(metrics, sim.cable, trace)

@@ -42,6 +42,9 @@ class SimParams:
         attach_offset: distance [m] behind the robot centre of the cable attachment point
             (node N−1, "the rear side of the robot", Fig. 4). ``None`` means the robot
             radius, i.e. on the rear of the disc.
+        cr_excluded_nodes: how many nodes at the robot end Eq. 9 skips (the paper: 1, the
+            attachment point N−1). A larger value ignores the first links of the cable,
+            which wrap the robot's body when it turns in place.
         goal_tolerance: the robot has reached a goal when its centre is within this
             distance [m] of it (environment termination and tracking).
         lookahead: pure-pursuit lookahead distance L_d [m] (Coulter 1992).
@@ -57,6 +60,7 @@ class SimParams:
     dt: float = 0.1
     link_length: float = 0.2
     attach_offset: float | None = None
+    cr_excluded_nodes: int = 1
     goal_tolerance: float = 0.25
     lookahead: float = 0.5
     speed: float = 1.0
@@ -71,6 +75,10 @@ class SimParams:
                 continue
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise InvalidOption(f"must be a number, got {type(value).__name__}", f.name)
+            if f.name == "cr_excluded_nodes":
+                if not isinstance(value, int) or not 1 <= value <= 1000:
+                    raise InvalidOption("must be an integer in [1, 1000]", f.name)
+                continue
             if not math.isfinite(value):
                 raise InvalidOption("must be finite", f.name)
             if f.name == "attach_offset":

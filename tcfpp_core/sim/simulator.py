@@ -80,6 +80,7 @@ def _step(
     poly_offsets: IntArray,
     width: float,
     height: float,
+    excluded: int,
 ) -> tuple[int, bool, bool, bool, bool, bool]:
     # Full step first; only when it is tether-limited, bisect the largest feasible fraction
     # of the command (fraction 0, standing still, always keeps the cable attached).
@@ -104,21 +105,20 @@ def _step(
         else:
             lo = frac
         frac = 0.5 * (lo + hi) if it < _CLIP_ITERATIONS else lo
-    if limited and frac == 0.0:
-        m = n  # standing still: nothing moved
-        x, y, th = pose[0], pose[1], pose[2]
-    pose[0] = x
-    pose[1] = y
-    pose[2] = th
-    for i in range(m):
-        nodes[i, 0] = scratch[i, 0]
-        nodes[i, 1] = scratch[i, 1]
-    n_new = m
+    n_new = n
+    if not (limited and frac == 0.0):  # else: no feasible motion, robot and cable stay
+        pose[0] = x
+        pose[1] = y
+        pose[2] = th
+        for i in range(m):
+            nodes[i, 0] = scratch[i, 0]
+            nodes[i, 1] = scratch[i, 1]
+        n_new = m
     x = pose[0]
     y = pose[1]
     hit, out = robot_collision(x, y, radius, rects, poly_verts, poly_offsets, width, height)
     co = cable_obstacle_contact(nodes, n_new, rects, poly_verts, poly_offsets)
-    cr = cable_robot_contact(nodes, n_new, x, y, radius)
+    cr = cable_robot_contact(nodes, n_new, x, y, radius, excluded)
     return n_new, limited, hit, out, co, cr
 
 
@@ -147,6 +147,7 @@ class TetheredSim:
             poly, params.link_length, problem.cable.length
         )
         self._link = float(params.link_length)
+        self._excluded = int(params.cr_excluded_nodes)
         self._max_cap = chain_capacity(self.length, self._link)
         self.pose = np.zeros(3, dtype=np.float64)
         self.nodes = self._init_nodes.copy()
@@ -186,8 +187,8 @@ class TetheredSim:
             self.nodes,
             self._scratch,
             self.n,
-            float(v),
-            float(omega),
+            v,
+            omega,
             self.params.dt,
             self.radius,
             self.offset,
@@ -198,6 +199,7 @@ class TetheredSim:
             o.poly_offsets,
             o.width,
             o.height,
+            self._excluded,
         )
         self.n = n
         return StepFlags(limited, hit, out, co, cr)
@@ -210,7 +212,7 @@ class TetheredSim:
             x, y, self.radius, o.rects, o.poly_verts, o.poly_offsets, o.width, o.height
         )
         co = cable_obstacle_contact(self.nodes, self.n, o.rects, o.poly_verts, o.poly_offsets)
-        cr = cable_robot_contact(self.nodes, self.n, x, y, self.radius)
+        cr = cable_robot_contact(self.nodes, self.n, x, y, self.radius, self._excluded)
         return StepFlags(False, bool(hit), bool(out), bool(co), bool(cr))
 
     @property

@@ -13,7 +13,7 @@ from typing import Any
 
 import httpx
 import pytest
-from conftest import ROOT, TINY_PROBLEM, tiny_training, wait_for
+from service_helpers import ROOT, TINY_PROBLEM, tiny_training, wait_for
 
 pytestmark = pytest.mark.service
 
@@ -242,3 +242,33 @@ def test_metrics_count_requests_by_route_and_jobs_by_state(client: Any) -> None:
     for state in ("queued", "running", "succeeded", "failed", "cancelled"):
         assert f'tcfpp_jobs{{state="{state}"}}' in text
     assert "tcfpp_queue_depth " in text
+
+
+_CONCURRENT_PLANS = """
+import threading
+from services.planning import reference_path
+from tcfpp_core.maps import list_maps, load_map_dict
+bodies = [load_map_dict(m.name) for m in list_maps()]
+def run(i):
+    for k in range(30):
+        reference_path(bodies[(i + k) % len(bodies)], max_obstacles=200)
+threads = [threading.Thread(target=run, args=(i,)) for i in range(8)]
+for t in threads: t.start()
+for t in threads: t.join()
+print("ok")
+"""
+
+
+def test_concurrent_reference_paths_in_one_process_do_not_crash_it() -> None:
+    # The route runs in FastAPI's thread pool. The core shares cached prepared geometries
+    # between calls and concurrent queries crashed the process (SIGSEGV) until the service
+    # serialised them (services.planning.CORE_LOCK). Run in a subprocess: a crash must
+    # fail this test, not kill the test run.
+    r = subprocess.run(
+        [sys.executable, "-c", _CONCURRENT_PLANS],
+        cwd=ROOT,
+        capture_output=True,
+        timeout=300,
+    )
+    assert r.returncode == 0, r.stderr.decode()[-2000:]
+    assert r.stdout.strip() == b"ok"

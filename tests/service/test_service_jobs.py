@@ -6,7 +6,7 @@ import hashlib
 from typing import Any
 
 import pytest
-from conftest import TINY_PROBLEM, tiny_training, wait_for
+from service_helpers import TINY_PROBLEM, tiny_training, wait_for
 
 pytestmark = pytest.mark.service
 

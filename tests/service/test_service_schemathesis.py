@@ -14,8 +14,8 @@ from typing import Any
 import pytest
 import redis
 import schemathesis
-from conftest import REDIS_HOST, REDIS_PORT
 from hypothesis import HealthCheck, settings
+from service_helpers import REDIS_HOST, REDIS_PORT
 
 from api.app import create_app
 from api.settings import ApiSettings

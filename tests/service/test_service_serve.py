@@ -18,7 +18,7 @@ from typing import Any
 
 import httpx
 import pytest
-from conftest import ROOT, TEST_TIMINGS, TINY_PROBLEM, tiny_training, wait_for
+from service_helpers import ROOT, TEST_TIMINGS, TINY_PROBLEM, tiny_training, wait_for
 
 pytestmark = pytest.mark.service
 

@@ -118,3 +118,32 @@ def test_finished_records_expire_and_leave_the_active_sets(store: Any) -> None:
     assert 0 < ttl <= 3600
     _create(js, max_active=2)  # a slot was freed
     assert js.count_by_state()["succeeded"] == 1
+
+
+def test_a_job_the_broker_refused_fails_and_frees_its_idempotency_key(ctx: Any) -> None:
+    from service_helpers import TINY_PROBLEM, tiny_training
+
+    from services.errors import Unavailable
+    from services.jobs import submit_job
+
+    class Refusing:
+        def enqueue(self, job_id: str, **_: Any) -> None:
+            raise ConnectionError("broker down")
+
+    class Accepting:
+        def __init__(self) -> None:
+            self.sent: list[str] = []
+
+        def enqueue(self, job_id: str, **_: Any) -> None:
+            self.sent.append(job_id)
+
+    body = {"problem": TINY_PROBLEM, "training": tiny_training(100)}
+    tenant = f"t_{uuid.uuid4().hex[:8]}"
+    with pytest.raises(Unavailable):
+        submit_job(ctx, Refusing(), tenant=tenant, body=body, idempotency_key="k", max_active=5)
+    (failed,) = ctx.jobs.page(tenant, status=None, limit=10, after=None)[0]
+    assert failed.status == "failed" and failed.error["type"] == "dispatch_failed"
+    ok = Accepting()
+    view, created = submit_job(ctx, ok, tenant=tenant, body=body, idempotency_key="k", max_active=5)
+    assert created and view["id"] != failed.id and ok.sent == [view["id"]]
+    ctx.jobs.cancel(view["id"], tenant)

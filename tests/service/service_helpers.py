@@ -1,0 +1,62 @@
+"""Constants and helpers shared by the service tests (imported by name from the tests).
+
+Kept out of ``conftest.py`` so that ``from service_helpers import ...`` can never pick up
+another directory's ``conftest`` module.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[2]
+REDIS_HOST, REDIS_PORT = "127.0.0.1", 6379
+
+# Short timings so that a lost worker is noticed in seconds, not hours.
+TEST_TIMINGS = {
+    "TCFPP_HEARTBEAT_INTERVAL_S": "0.5",
+    "TCFPP_LEASE_TIMEOUT_S": "4",
+    "TCFPP_VISIBILITY_TIMEOUT_S": "20",
+    "TCFPP_UNACKED_RESTORE_INTERVAL_S": "1",
+    "TCFPP_REAPER_INTERVAL_S": "1",
+    "TCFPP_MAX_REDELIVERIES": "2",
+}
+
+# A small open problem that trains in seconds.
+TINY_PROBLEM: dict[str, Any] = {
+    "map": {
+        "width": 6.0,
+        "height": 4.0,
+        "obstacles": [{"type": "rectangle", "min": [2.8, 0.0], "max": [3.2, 1.2]}],
+    },
+    "robot": {"radius": 0.3},
+    "start": {"x": 1.0, "y": 2.0, "theta": 0.0},
+    "goal": {"x": 5.0, "y": 2.0},
+    "cable": {"base": [0.2, 2.0], "length": 12.0},
+}
+
+
+def tiny_training(total_timesteps: int = 3000, **extra: Any) -> dict[str, Any]:
+    """A small DQN budget (stable-baselines3 tests use net_arch=[8], a few hundred steps)."""
+    return {
+        "total_timesteps": total_timesteps,
+        "learning_starts": 200,
+        "buffer_size": 2000,
+        "batch_size": 16,
+        "net_arch": [16],
+        "seed": 0,
+        **extra,
+    }
+
+
+def wait_for(client: Any, job_id: str, pred: Any, timeout_s: float = 120.0, **kw: Any) -> dict:
+    """Poll a job until ``pred(job)`` holds; returns the job."""
+    deadline = time.monotonic() + timeout_s
+    job: dict = {}
+    while time.monotonic() < deadline:
+        job = client.get(f"/v1/training-jobs/{job_id}", **kw).json()
+        if pred(job):
+            return job
+        time.sleep(0.2)
+    raise AssertionError(f"timed out waiting for job {job_id}: {job}")
