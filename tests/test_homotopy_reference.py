@@ -119,7 +119,9 @@ def test_infeasible_goal_gets_the_papers_advice() -> None:
     assert result.candidates  # all examined, none feasible
     assert all(not c.feasible for c in result.candidates)
     for c in result.candidates:
-        assert c.required_cable_length is not None and c.required_cable_length >= 3.0
+        # Exact, or (past the reporting budget) a lower bound of at least the cable length.
+        req = c.required_cable_length
+        assert (req if req is not None else c.required_cable_length_at_least) >= 3.0
     out = result.to_dict()
     assert out["feasible"] is False and out["reference_path"] is None
 
@@ -140,13 +142,13 @@ def test_response_json_matches_the_contract() -> None:
     } <= set(out)
     assert {"h_signature", "required_length", "length"} <= set(out["cable"])
     assert out["cable"]["length"] == 9.0
-    assert set(out["candidates"][0]) == {
+    assert {
         "h_signature",
         "length",
         "cable_h_signature",
         "required_cable_length",
         "feasible",
-    }
+    } <= set(out["candidates"][0])
     assert out["method"] == "default" and out["message"] is None
     assert out["reference_path"][0] == [8.0, 5.0] and out["reference_path"][-1] == [2.0, 3.0]
 

@@ -155,3 +155,16 @@ def test_full_budget_on_dots_1_reaches_the_goal(tmp_path: Path) -> None:
     assert out.policy_path is not None
     planned = plan_with_policy(out.policy_path, problem, ref.reference_path)
     assert planned.reached_goal
+
+
+def test_evaluation_snapshots_leave_training_unchanged(tmp_path: Path) -> None:
+    params = DQNParams(total_timesteps=800, learning_starts=100, buffer_size=500, net_arch=(8,))
+    plain = train_policy(ROOM, REF, params, seed=3, out_path=tmp_path / "a", eval_interval=None)
+    evald = train_policy(ROOM, REF, params, seed=3, out_path=tmp_path / "b", eval_interval=100)
+    # Greedy evaluation draws no random numbers: the same episodes, returns and goal rate.
+    assert plain.progress.episodes == evald.progress.episodes
+    assert plain.progress.mean_episode_reward == evald.progress.mean_episode_reward
+    assert plain.progress.goal_reached_rate == evald.progress.goal_reached_rate
+    sel = evald.metadata["selected_policy"]
+    assert sel["reason"] == "final" or sel["timesteps"] % 100 == 0
+    assert plain.metadata["selected_policy"]["reason"] == "final"

@@ -43,8 +43,8 @@ def _context() -> ServiceContext:
     return _ctx
 
 
-@app.task(name=TASK_NAME, bind=True, acks_late=True, reject_on_worker_lost=True)
-def train_policy_task(self: Any, job_id: str) -> str:
+@app.task(name=TASK_NAME, acks_late=True, reject_on_worker_lost=True)
+def train_policy_task(job_id: str) -> str:
     """Run one delivery of training job ``job_id`` (idempotent: see ``services.training``)."""
     return run_training_job(_context(), job_id, time_limit_errors=(SoftTimeLimitExceeded,))
 

@@ -1,1 +1,1 @@
-"""api/routes."""
+"""One router per resource; each route is one call into ``services``."""

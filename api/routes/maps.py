@@ -7,6 +7,8 @@ from typing import Any
 from fastapi import APIRouter, Path
 
 from services import planning
+from services.errors import NotFound
+from tcfpp_core.exceptions import InvalidOption
 
 router = APIRouter(prefix="/v1/maps", tags=["maps"])
 
@@ -20,9 +22,6 @@ def list_maps() -> list[dict[str, Any]]:
 @router.get("/{name}", summary="One bundled map, as a problem")
 def get_map(name: str = Path(max_length=100)) -> dict[str, Any]:
     """The problem JSON, ready for ``POST /v1/reference-paths``; 404 for an unknown name."""
-    from services.errors import NotFound
-    from tcfpp_core.exceptions import InvalidOption
-
     try:
         return planning.get_map(name)
     except InvalidOption as exc:

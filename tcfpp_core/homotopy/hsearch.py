@@ -19,7 +19,6 @@ in the graph, so no class's shortest path is lost (Lozano-Pérez & Wesley 1979).
 from __future__ import annotations
 
 import heapq
-import itertools
 import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -84,6 +83,14 @@ def _join(h: HSignature, w: HSignature) -> HSignature:
 class ClassEnumerator(Iterator[ClassPath]):
     """Lazy iterator over the classes of start→goal paths, shortest first.
 
+    Args:
+        graph: the configuration space's visibility graph.
+        start: first point [m].
+        goal: last point [m].
+        bound: longest path of interest [m].
+        max_expansions: search budget.
+        with_paths: build each class's path (``False``: lengths only, ``path == ()``).
+
     Attributes:
         expansions: states expanded so far.
         budget_exhausted: the search stopped on ``max_expansions`` (classes within the
@@ -99,6 +106,7 @@ class ClassEnumerator(Iterator[ClassPath]):
         *,
         bound: float = math.inf,
         max_expansions: int = DEFAULT_MAX_EXPANSIONS,
+        with_paths: bool = True,
     ) -> None:
         ts = graph.terminal(start)
         if ts is None:
@@ -115,6 +123,8 @@ class ClassEnumerator(Iterator[ClassPath]):
         self.max_expansions = int(max_expansions)
         self.expansions = 0
         self.budget_exhausted = False
+        self.with_paths = with_paths
+        self._legs = math.dist(ts.point, ts.entry) + math.dist(tg.entry, tg.point)
         self._start = ts
         self._goal = tg
         self._tail = invert(tg.lead_word)  # word of entry_goal -> goal
@@ -199,34 +209,36 @@ class ClassEnumerator(Iterator[ClassPath]):
         n = self.graph.n_vertices
         wedge = self._wedge
         t_node = self._t
+        push, pop = heapq.heappush, heapq.heappop
+        tol = _TAUT_TOL
         while heap:
             if self.expansions >= self.max_expansions:
                 self.budget_exhausted = True
                 heap.clear()
                 break
-            _f, g, _, node, h, din, parent = heapq.heappop(heap)
+            _f, g, _, node, h, din, parent = pop(heap)
             key = (node, h)
             if key in closed:
                 continue
             closed.add(key)
             self.expansions += 1
             record = (node, parent)
-            is_vertex = node < n
-            if is_vertex and din is not None:
+            check = node < n and din is not None
+            ix = iy = wx = wy = c_in = 0.0
+            if check:
+                assert din is not None
+                ix, iy = din
                 wx, wy = wedge[node]
-                c_in = din[0] * wy - din[1] * wx
-            else:
-                c_in = 0.0
+                c_in = ix * wy - iy * wx
             for v, ln, w, dx, dy in self._edges(node):
-                if is_vertex and din is not None:
-                    turn = din[0] * dy - din[1] * dx
-                    if turn > _TAUT_TOL or turn < -_TAUT_TOL:
-                        # Taut only if the corner's wedge is inside the turn, on the same
-                        # side of the incoming and the outgoing segment.
-                        wx, wy = wedge[node]
-                        c_out = dx * wy - dy * wx
-                        if turn * c_in < -_TAUT_TOL or turn * c_out < -_TAUT_TOL:
-                            continue
+                if check:
+                    turn = ix * dy - iy * dx
+                    # Taut only if the corner's wedge is inside the turn, on the same side
+                    # of the incoming and the outgoing segment.
+                    if (turn > tol or turn < -tol) and (
+                        turn * c_in < -tol or turn * (dx * wy - dy * wx) < -tol
+                    ):
+                        continue
                 g2 = g + ln
                 f2 = g2 + hh[v]
                 if f2 > bound:
@@ -235,14 +247,16 @@ class ClassEnumerator(Iterator[ClassPath]):
                 if (v, h2) in closed:
                     continue
                 self._counter += 1
-                heapq.heappush(heap, (f2, g2, self._counter, v, h2, (dx, dy), record))
+                push(heap, (f2, g2, self._counter, v, h2, (dx, dy), record))
             if node == t_node:
+                length = g + self._legs
+                if not self.with_paths:
+                    return ClassPath(_join(h, self._tail), (), length)
                 pts = self._path(record)
                 if self._start.entry != self._start.point:
                     pts.insert(0, self._start.point)
                 if self._goal.entry != self._goal.point:
                     pts.append(self._goal.point)
-                length = sum(math.dist(a, b) for a, b in itertools.pairwise(pts))
                 return ClassPath(_join(h, self._tail), tuple(pts), length)
         raise StopIteration
 

@@ -43,10 +43,11 @@ from tcfpp_core.homotopy.defaults import DEFAULT_GRID_RESOLUTION, DEFAULT_K
 from tcfpp_core.homotopy.hsearch import (
     DEFAULT_MAX_EXPANSIONS,
     ClassEnumerator,
+    ClassPath,
     shortest_path_in_class,
 )
 from tcfpp_core.homotopy.signature import concat, h_signature
-from tcfpp_core.homotopy.visibility import DEFAULT_QUAD_SEGS, visibility_graph
+from tcfpp_core.homotopy.visibility import DEFAULT_QUAD_SEGS, VisibilityGraph, visibility_graph
 from tcfpp_core.problem import Problem
 
 __all__ = [
@@ -89,6 +90,9 @@ class HomotopyParams:
             enumeration [m] (default method; see the module docstring).
         max_expansions: search budget per enumeration, in (vertex, signature) states.
         max_candidates: most candidates examined before giving up (``complete: false``).
+        report_expansions: budget of the search that reports the exact required cable
+            length of infeasible candidates (longer than the cable); reporting only,
+            feasibility never depends on it.
     """
 
     method: str = "default"
@@ -98,6 +102,7 @@ class HomotopyParams:
     bound_margin: float = 1.0
     max_expansions: int = DEFAULT_MAX_EXPANSIONS
     max_candidates: int = 500
+    report_expansions: int = 2_000
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -107,6 +112,7 @@ class HomotopyParams:
             ("quad_segs", 1, 64),
             ("max_expansions", 1, 10**8),
             ("max_candidates", 1, 10**6),
+            ("report_expansions", 0, 10**8),
         ):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
@@ -131,6 +137,9 @@ class Candidate:
             found no base→goal path of that class (Yen only).
         feasible: ``required_cable_length < cable.length``.
         path: the candidate path [m] (not serialised).
+        required_cable_length_at_least: when ``required_cable_length`` is ``None`` for an
+            infeasible candidate (its exact value is not computed past a small reporting
+            budget), a lower bound on it [m], at least ``cable.length``.
     """
 
     h_signature: HSignature
@@ -139,6 +148,7 @@ class Candidate:
     required_cable_length: float | None
     feasible: bool
     path: Polyline = field(repr=False, compare=False)
+    required_cable_length_at_least: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """The candidate as in the response JSON."""
@@ -148,6 +158,7 @@ class Candidate:
             "cable_h_signature": list(self.cable_h_signature),
             "required_cable_length": self.required_cable_length,
             "feasible": self.feasible,
+            "required_cable_length_at_least": self.required_cable_length_at_least,
         }
 
 
@@ -248,6 +259,13 @@ class _CableLengths:
         """The underlying search stopped on its budget."""
         return self._it.budget_exhausted
 
+    @property
+    def lower_bound(self) -> float:
+        """Every class not found yet is at least this long [m]."""
+        if self._done and not self._it.budget_exhausted:
+            return self._it.bound
+        return self._last
+
     def required(self, g: HSignature, cap: float) -> float | None:
         while g not in self._found:
             if self._done or self._last > cap:
@@ -260,6 +278,50 @@ class _CableLengths:
             self._found.setdefault(cp.h_signature, cp.length)
             self._last = cp.length
         return self._found[g]
+
+
+class _CableOracle:
+    """Required cable lengths: exact below ``L`` (decides feasibility, complete), and,
+    for reporting only, exact above ``L`` within a small separate budget."""
+
+    def __init__(
+        self,
+        graph: VisibilityGraph,
+        base: Point,
+        goal: Point,
+        length: float,
+        report_bound: float,
+        budget: int,
+        report_budget: int,
+    ) -> None:
+        self.length = length
+        self.feasibility = _CableLengths(
+            ClassEnumerator(
+                graph, base, goal, bound=length, max_expansions=budget, with_paths=False
+            )
+        )
+        self._report = _CableLengths(
+            ClassEnumerator(
+                graph,
+                base,
+                goal,
+                bound=report_bound,
+                max_expansions=report_budget,
+                with_paths=False,
+            )
+        )
+
+    def look_up(self, g: HSignature, cap: float) -> tuple[float | None, bool, float | None]:
+        """``(required length or None, feasible, lower bound when the length is None)``
+        for cable class ``g``; ``cap`` bounds the length (taut current cable plus the
+        candidate's length)."""
+        req = self.feasibility.required(g, cap=self.length)
+        if req is not None:
+            return req, req < self.length, None
+        exact = self._report.required(g, cap=cap)
+        if exact is not None:
+            return exact, False, None
+        return None, False, max(self.length, self._report.lower_bound)
 
 
 def _result(
@@ -328,57 +390,56 @@ def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
         # (only wider) with an upper bound in place of T.
         taut = sum(math.dist(a, b) for a, b in itertools.pairwise(cable))
         taut_known = None
-    bound = taut + problem.cable.length + params.bound_margin
+    length = problem.cable.length
+    bound = taut + length + params.bound_margin
     robot_it = ClassEnumerator(robot_graph, start, goal, bound=bound, max_expansions=budget)
-    cable_lengths = _CableLengths(
-        ClassEnumerator(cable_graph, base, goal, bound=taut + bound + 1e-6, max_expansions=budget)
+    oracle = _CableOracle(
+        cable_graph,
+        base,
+        goal,
+        length,
+        report_bound=taut + bound + 1e-6,
+        budget=budget,
+        report_budget=params.report_expansions,
     )
+
+    def candidate(cp: ClassPath) -> Candidate:
+        g = concat(h_c, cp.h_signature)
+        req, ok, at_least = oracle.look_up(g, cap=taut + cp.length + 1e-6)
+        return Candidate(cp.h_signature, cp.length, g, req, ok, cp.path, at_least)
+
     cands: list[Candidate] = []
     complete = True
     for cp in robot_it:
-        g = concat(h_c, cp.h_signature)
-        req = cable_lengths.required(g, cap=taut + cp.length + 1e-6)
-        feasible = req is not None and req < problem.cable.length
-        cands.append(Candidate(cp.h_signature, cp.length, g, req, feasible, cp.path))
-        if feasible:
+        cands.append(candidate(cp))
+        if cands[-1].feasible:
             break
         if len(cands) >= params.max_candidates:
             complete = False
             break
     else:
         complete = not robot_it.budget_exhausted
-    # A cable search that ran out of budget may have left a required length unknown.
-    complete = complete and not cable_lengths.budget_exhausted
+    # A feasibility search that ran out of budget may have missed a feasible class.
+    complete = complete and not oracle.feasibility.budget_exhausted
     if not cands and complete:
         # Nothing within the bound: still report the shortest class, for the operator.
         first = next(ClassEnumerator(robot_graph, start, goal, max_expansions=budget), None)
         if first is not None:
-            g = concat(h_c, first.h_signature)
-            req = _CableLengths(
-                ClassEnumerator(
-                    cable_graph,
-                    base,
-                    goal,
-                    bound=taut + first.length + 1e-6,
-                    max_expansions=budget,
-                )
-            ).required(g, cap=math.inf)
-            ok = req is not None and req < problem.cable.length
-            cands.append(Candidate(first.h_signature, first.length, g, req, ok, first.path))
+            cands.append(candidate(first))
     result = _result(problem, "default", h_c, taut_known, cands, complete, bound)
     if result.feasible or not complete:
         return result
     # Certificate: every feasible class has a thin start->goal path shorter than
     # taut + L (the taut current cable reversed, then the taut cable to the goal).
     thin = ClassEnumerator(
-        cable_graph, start, goal, bound=taut + problem.cable.length, max_expansions=budget
+        cable_graph, start, goal, bound=taut + length, max_expansions=budget, with_paths=False
     )
     thin_only: list[HSignature] = []
     for cp in thin:
-        req = cable_lengths.required(concat(h_c, cp.h_signature), cap=taut + cp.length + 1e-6)
-        if req is not None and req < problem.cable.length:
+        req = oracle.feasibility.required(concat(h_c, cp.h_signature), cap=length)
+        if req is not None and req < length:
             thin_only.append(cp.h_signature)
-    if thin.budget_exhausted:
+    if thin.budget_exhausted or oracle.feasibility.budget_exhausted:
         return result
     if not thin_only:
         return dataclasses.replace(result, proof="exhaustive")
@@ -390,18 +451,7 @@ def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
     )
     for cp in late:
         if cp.h_signature in targets:
-            g = concat(h_c, cp.h_signature)
-            req = _CableLengths(
-                ClassEnumerator(
-                    cable_graph,
-                    base,
-                    goal,
-                    bound=taut + cp.length + 1e-6,
-                    max_expansions=budget,
-                )
-            ).required(g, cap=math.inf)
-            ok = req is not None and req < problem.cable.length
-            cands.append(Candidate(cp.h_signature, cp.length, g, req, ok, cp.path))
+            cands.append(candidate(cp))
             return _result(problem, "default", h_c, taut_known, cands, complete, bound)
     return dataclasses.replace(result, proof="bounded", thin_only_classes=tuple(thin_only))
 

@@ -10,6 +10,13 @@ training stops cooperatively at that step and :func:`train_policy` **returns**
 ``TrainingOutcome(cancelled=True, policy_path=None)``. It never raises for a cancellation
 and saves nothing for a cancelled run.
 
+Snapshot selection (stable-baselines3's ``EvalCallback`` practice): every
+``eval_interval`` steps the current policy is rolled out greedily in a separate environment;
+the best snapshot (highest return) whose rollout reaches the goal is kept in memory. At the
+end the final policy is saved if its greedy rollout reaches the goal, otherwise the kept
+snapshot if there is one (the metadata's ``selected_policy`` says which). Evaluation draws
+no random numbers, so the training itself is the same with or without it.
+
 Metadata: the zip holds an extra member ``tcfpp_metadata.json`` (ignored by
 stable-baselines3's loader), and the same JSON is written beside it as
 ``<policy>.json``: problem hash, problem, reference path, all parameters, seed and package
@@ -40,6 +47,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from stable_baselines3 import DQN
 
 __all__ = [
+    "DEFAULT_EVAL_INTERVAL",
     "METADATA_MEMBER",
     "TrainingOutcome",
     "TrainingProgress",
@@ -52,6 +60,9 @@ __all__ = [
 
 METADATA_MEMBER = "tcfpp_metadata.json"
 """Name of the metadata member added to the stable-baselines3 zip."""
+
+DEFAULT_EVAL_INTERVAL = 10_000
+"""Steps between greedy evaluations of the policy during training [environment steps]."""
 
 _STATS_WINDOW = 100
 """Episodes over which mean reward and goal-reached rate are taken (as SB3's logger)."""
@@ -211,11 +222,30 @@ def _jsonable(obj: Any) -> Any:
     return str(obj)
 
 
+def _greedy_eval(model: Any, env: Any) -> tuple[bool, float]:
+    """One greedy episode in ``env``: (reached the goal, return).
+
+    ``predict(deterministic=True)`` draws no random numbers and ``env`` is not the training
+    environment, so evaluating leaves the training trajectory exactly as it would be
+    without it.
+    """
+    obs, _ = env.reset(seed=0)
+    total = 0.0
+    while True:
+        action, _ = model.predict(obs, deterministic=True)
+        obs, reward, terminated, truncated, info = env.step(int(action))
+        total += float(reward)
+        if terminated or truncated:
+            return bool(info.get("reached_goal", False)), total
+
+
 def _make_callback(
     total: int,
     progress: Callable[[TrainingProgress], None] | None,
     should_stop: Callable[[], bool] | None,
     interval_s: float,
+    eval_env: Any = None,
+    eval_interval: int | None = None,
 ) -> Any:
     from stable_baselines3.common.callbacks import BaseCallback
 
@@ -234,6 +264,9 @@ def _make_callback(
             self.cancelled = False
             self.t0 = time.monotonic()
             self.last_check = -math.inf
+            # Best greedy snapshot that reached the goal: (return, timesteps, state_dict).
+            self.best: tuple[float, int, dict[str, Any]] | None = None
+            self.evals = 0
 
         def snapshot(self) -> TrainingProgress:
             n = len(self.returns)
@@ -261,6 +294,13 @@ def _make_callback(
                     if ep is not None:
                         self.returns.append(float(ep["r"]))
                         self.reached.append(bool(info.get("reached_goal", False)))
+            if (
+                eval_env is not None
+                and eval_interval
+                and self.num_timesteps % eval_interval == 0
+                and self.num_timesteps < total
+            ):
+                self._evaluate()
             now = time.monotonic()
             if now - self.last_check >= interval_s:
                 self.last_check = now
@@ -270,6 +310,15 @@ def _make_callback(
                     self.cancelled = True
                     return False
             return True
+
+        def _evaluate(self) -> None:
+            import copy
+
+            self.evals += 1
+            reached, ret = _greedy_eval(self.model, eval_env)
+            if reached and (self.best is None or ret > self.best[0]):
+                state = copy.deepcopy(self.model.policy.state_dict())
+                self.best = (ret, int(self.num_timesteps), state)
 
     return _ProgressCallback()
 
@@ -299,6 +348,7 @@ def train_policy(
     progress: Callable[[TrainingProgress], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
     progress_interval_s: float = 1.0,
+    eval_interval: int | None = DEFAULT_EVAL_INTERVAL,
 ) -> TrainingOutcome:
     """Train a DQN policy for ``problem`` guided by ``reference_path`` (paper §4.3).
 
@@ -317,6 +367,9 @@ def train_policy(
             and once at the end.
         should_stop: polled at each progress check; true stops training (see module doc).
         progress_interval_s: wall time between progress checks [s].
+        eval_interval: every this many steps, roll the current policy out greedily in a
+            separate environment and keep the best snapshot that reaches the goal (see the
+            module doc); ``None`` or 0 turns it off.
 
     Returns:
         A :class:`TrainingOutcome`; ``cancelled=True`` if ``should_stop`` stopped it.
@@ -354,9 +407,35 @@ def train_policy(
     env.reset(seed=seed)
     env.action_space.seed(seed)
     model = DQN("MlpPolicy", env, seed=seed, verbose=0, **params.sb3_kwargs())
-    callback = _make_callback(params.total_timesteps, progress, should_stop, progress_interval_s)
+    eval_env = None
+    if eval_interval:
+        eval_env = build_env(
+            problem, ref, reward=reward, sim=sim, max_steps=max_steps, use_reference=use_reference
+        )
+    callback = _make_callback(
+        params.total_timesteps,
+        progress,
+        should_stop,
+        progress_interval_s,
+        eval_env,
+        eval_interval,
+    )
     model.learn(total_timesteps=params.total_timesteps, callback=callback, progress_bar=False)
     final = callback.snapshot()
+    selected: dict[str, Any] = {"timesteps": final.timesteps, "reason": "final"}
+    if eval_env is not None and not callback.cancelled:
+        reached, _ = _greedy_eval(model, eval_env)
+        selected["final_reached_goal"] = reached
+        if not reached and callback.best is not None:
+            best_ret, best_t, state = callback.best
+            model.policy.load_state_dict(state)
+            selected = {
+                "timesteps": best_t,
+                "reason": "best greedy snapshot reaching the goal (final policy did not)",
+                "final_reached_goal": False,
+                "return": best_ret,
+            }
+        eval_env.close()
     if progress is not None:
         progress(final)
     env.close()
@@ -377,6 +456,8 @@ def train_policy(
         "episodes": final.episodes,
         "elapsed_s": final.elapsed_s,
         "final_progress": final.to_dict(),
+        "eval_interval": eval_interval,
+        "selected_policy": selected,
         "versions": _versions(),
     }
     if callback.cancelled:

@@ -214,11 +214,14 @@ def test_job_records_survive_an_api_process_restart(
         api2.wait(10)
 
 
-def test_readyz_needs_redis_and_a_worker(make_client: Any, worker: Any) -> None:
+def test_readyz_needs_redis_and_a_worker(
+    make_client: Any, worker: Any, service_env: dict[str, str]
+) -> None:
     r = make_client().get("/readyz")
     assert r.status_code == 200, r.text
     assert r.json()["checks"]["workers"] >= 1
-    lonely = make_client(key_prefix="tcfpp-test-no-workers:")  # a broker no worker reads
+    # Under a prefix of its own, the broker is one that no worker reads.
+    lonely = make_client(key_prefix=service_env["TCFPP_KEY_PREFIX"] + "no-workers:")
     r = lonely.get("/readyz")
     assert r.status_code == 503
     assert r.json()["checks"] == {"redis": True, "workers": 0}

@@ -147,3 +147,12 @@ def test_a_job_the_broker_refused_fails_and_frees_its_idempotency_key(ctx: Any) 
     view, created = submit_job(ctx, ok, tenant=tenant, body=body, idempotency_key="k", max_active=5)
     assert created and view["id"] != failed.id and ok.sent == [view["id"]]
     ctx.jobs.cancel(view["id"], tenant)
+
+
+def test_reaper_publishes_a_queued_job_whose_message_was_never_sent(store: Any) -> None:
+    js, _ = store
+    job = _create(js)  # recorded, but the API died before publishing it
+    assert js.lost_jobs(undispatched_after_s=60) == []
+    assert js.lost_jobs(undispatched_after_s=0) == [job]
+    js.mark_dispatched(job)
+    assert js.lost_jobs(undispatched_after_s=0) == []
