@@ -7,14 +7,12 @@ objects once through :func:`~tcfpp_core.problem.problem_from_dict` (which raises
 
 from __future__ import annotations
 
-import threading
 from typing import Any
 
 from tcfpp_core.exceptions import InvalidOption, InvalidPath, TcfppError
 from tcfpp_core.problem import Problem, parse_point, problem_from_dict
 
 __all__ = [
-    "CORE_LOCK",
     "evaluate",
     "get_map",
     "list_maps",
@@ -22,17 +20,6 @@ __all__ = [
     "reference_path",
     "reference_path_result",
 ]
-
-
-CORE_LOCK = threading.Lock()
-"""Serialises calls into the core's geometry within one process.
-
-The API runs synchronous routes in a thread pool, but the core caches prepared shapely
-(GEOS) geometries per map and shares them between calls, and concurrent queries on one
-prepared geometry crash the process (a segmentation fault, reproduced with 8 threads on
-the bundled maps). Holding this lock costs little: the searches hold the GIL most of the
-time anyway, and throughput comes from uvicorn worker processes, one per core.
-"""
 
 
 def parse_problem(data: dict[str, Any], *, max_obstacles: int, where: str = "") -> Problem:
@@ -58,8 +45,7 @@ def reference_path_result(problem: Problem, *, method: str = "default", k: int =
     if method not in ("default", "yen"):
         raise InvalidOption(f"must be 'default' or 'yen', got {method!r}", "method")
     params = HomotopyParams(method=method, k=k)
-    with CORE_LOCK:
-        return compute_reference_path(problem, params)
+    return compute_reference_path(problem, params)
 
 
 def reference_path(
@@ -93,8 +79,7 @@ def evaluate(
             pts.append(parse_point(p, f"path[{i}]"))
         except Exception as exc:
             raise InvalidPath(getattr(exc, "message", str(exc)), f"path[{i}]") from None
-    with CORE_LOCK:
-        evaluation = evaluate_path(problem, pts, record_trace=record_trace)
+    evaluation = evaluate_path(problem, pts, record_trace=record_trace)
     result: dict[str, Any] = evaluation.to_dict()
     return result
 

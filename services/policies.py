@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from services.context import ServiceContext
-from services.planning import CORE_LOCK, parse_problem, reference_path_result
+from services.planning import parse_problem, reference_path_result
 from services.policy_store import PolicyInfo
 from services.training import planned_view
 from tcfpp_core.exceptions import InfeasibleGoal
@@ -89,9 +89,8 @@ def rollout_policy(
     with tempfile.TemporaryDirectory(prefix="tcfpp-rollout-") as tmp:
         path = Path(tmp) / "policy.zip"
         path.write_bytes(data)
-        with CORE_LOCK:
-            planned = plan_with_policy(path, problem, reference)
-            view = planned_view(problem, planned)
+        planned = plan_with_policy(path, problem, reference)
+        view = planned_view(problem, planned)
     return {
         "policy_id": info.id,
         "reference_path": [list(p) for p in reference],

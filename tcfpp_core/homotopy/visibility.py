@@ -28,7 +28,8 @@ Graphs are cached per (map, radius, q): the operator console queries one map rep
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import threading
+from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
@@ -152,6 +153,10 @@ class VisibilityGraph:
     anchors: tuple[Point, ...]
     _test_region: BaseGeometry
     _parts: tuple[BaseGeometry, ...]
+    # The graph is cached and shared between threads (the API's thread pool). GEOS builds a
+    # prepared geometry's index lazily on its first queries, and concurrent queries on one
+    # prepared geometry crash the process, so every query on ``_test_region`` holds this.
+    _geos_lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     @property
     def n_vertices(self) -> int:
@@ -170,7 +175,8 @@ class VisibilityGraph:
         if a.shape[0] == 0:
             return np.zeros(0, dtype=bool)
         lines = shapely.linestrings(np.stack((a, b), axis=1))
-        return np.asarray(shapely.covers(self._test_region, lines), dtype=bool)
+        with self._geos_lock:
+            return np.asarray(shapely.covers(self._test_region, lines), dtype=bool)
 
     def locate(self, p: Point) -> tuple[Point, int] | None:
         """The free point nearest ``p`` (``p`` itself when free) and its component.

@@ -23,8 +23,9 @@ from __future__ import annotations
 
 import itertools
 import math
+import threading
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 
 import networkx as nx
@@ -67,6 +68,9 @@ class GridSpace:
     graph: nx.Graph
     centres: dict[tuple[int, int], Point]
     obstacles: shapely.Geometry
+    # Shared between threads through the cache; queries on the prepared ``obstacles`` hold
+    # this (GEOS builds a prepared geometry's index lazily and is not safe concurrently).
+    _geos_lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     def clear(self, a: Sequence[Point], b: Sequence[Point]) -> np.ndarray:
         """Whether the robot disc sweeping each segment ``a[i] -> b[i]`` stays clear."""
@@ -75,7 +79,8 @@ class GridSpace:
         lines = shapely.linestrings(np.stack((np.asarray(a), np.asarray(b)), axis=1))
         if self.obstacles.is_empty:
             return np.ones(len(a), dtype=bool)
-        d = shapely.distance(self.obstacles, lines)
+        with self._geos_lock:
+            d = shapely.distance(self.obstacles, lines)
         return np.asarray(d >= self.radius - ENDPOINT_TOLERANCE, dtype=bool)
 
 

@@ -264,9 +264,9 @@ print("ok")
 
 def test_concurrent_reference_paths_in_one_process_do_not_crash_it() -> None:
     # The route runs in FastAPI's thread pool. The core shares cached prepared geometries
-    # between calls and concurrent queries crashed the process (SIGSEGV) until the service
-    # serialised them (services.planning.CORE_LOCK). Run in a subprocess: a crash must
-    # fail this test, not kill the test run.
+    # between calls and concurrent queries crashed the process (SIGSEGV) until the core
+    # serialised queries on them (VisibilityGraph._geos_lock). Run in a subprocess: a
+    # crash must fail this test, not kill the test run.
     r = subprocess.run(
         [sys.executable, "-c", _CONCURRENT_PLANS],
         cwd=ROOT,
