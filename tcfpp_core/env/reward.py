@@ -20,12 +20,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
 from numba import njit
 
+from tcfpp_core._params import params_from_overrides
 from tcfpp_core._types import FloatArray
 from tcfpp_core.exceptions import InvalidOption
 
@@ -109,20 +110,7 @@ def reward_params_from_dict(data: Mapping[str, Any] | None, prefix: str = "rewar
     Raises:
         InvalidOption: an unknown key or a bad value, naming ``prefix.key``.
     """
-    if data is None:
-        return RewardParams()
-    if not isinstance(data, Mapping):
-        raise InvalidOption("must be an object", prefix)
-    names = {f.name for f in fields(RewardParams)}
-    for key in data:
-        if key not in names:
-            raise InvalidOption(
-                f"unknown option; known options are {sorted(names)}", f"{prefix}.{key}"
-            )
-    try:
-        return replace(RewardParams(), **dict(data))
-    except InvalidOption as exc:
-        raise InvalidOption(exc.message, f"{prefix}.{exc.field}") from None
+    return params_from_overrides(RewardParams, data, prefix)
 
 
 @njit(cache=True)

@@ -32,9 +32,7 @@ This module writes files but prints nothing unless run as a script.
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import re
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -46,6 +44,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from tcfpp_core._types import Point
+from tcfpp_core.maps._writer import write_or_check
 from tcfpp_core.problem import Problem, problem_from_dict
 
 __all__ = ["build_all", "check_map", "main", "markdown_table"]
@@ -531,14 +530,6 @@ def build_all() -> list[dict[str, Any]]:
     return maps
 
 
-_NUMBER_LIST = re.compile(r"\[\s*(-?[\d.e+-]+),\s*(-?[\d.e+-]+)\s*\]")
-
-
-def _dump(data: dict[str, Any]) -> str:
-    """Indented JSON with every ``[x, y]`` pair kept on one line."""
-    return _NUMBER_LIST.sub(r"[\1, \2]", json.dumps(data, indent=2)) + "\n"
-
-
 def _fmt(p: Point) -> str:
     return f"({p[0]:g}, {p[1]:g})"
 
@@ -572,15 +563,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.table:
         sys.stdout.write(markdown_table())
         return 0
-    stale = []
-    for m in build_all():
-        path = _DATA / f"{m['name']}.json"
-        text = _dump(m)
-        if args.check:
-            if not path.exists() or path.read_text(encoding="utf-8") != text:
-                stale.append(path.name)
-        else:
-            path.write_text(text, encoding="utf-8")
+    stale = write_or_check(build_all(), _DATA, check=args.check)
     if stale:
         sys.stderr.write(f"stale map files: {', '.join(stale)}\n")
         return 1

@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, fields
 from typing import Any
 
+from tcfpp_core._params import params_from_overrides
 from tcfpp_core.exceptions import InvalidOption
 
 __all__ = ["DEFAULT_SIM", "SimParams", "sim_params_from_dict"]
@@ -113,17 +114,4 @@ def sim_params_from_dict(data: Mapping[str, Any] | None, prefix: str = "sim") ->
     Raises:
         InvalidOption: an unknown key or a bad value, naming ``prefix.key``.
     """
-    if data is None:
-        return SimParams()
-    if not isinstance(data, Mapping):
-        raise InvalidOption("must be an object", prefix)
-    names = {f.name for f in fields(SimParams)}
-    for key in data:
-        if key not in names:
-            raise InvalidOption(
-                f"unknown option; known options are {sorted(names)}", f"{prefix}.{key}"
-            )
-    try:
-        return replace(SimParams(), **dict(data))
-    except InvalidOption as exc:
-        raise InvalidOption(exc.message, f"{prefix}.{exc.field}") from None
+    return params_from_overrides(SimParams, data, prefix)

@@ -33,9 +33,7 @@ from __future__ import annotations
 
 import argparse
 import itertools
-import json
 import math
-import re
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -47,6 +45,7 @@ from shapely.ops import substring
 
 from tcfpp_core._types import Point, Polyline
 from tcfpp_core.exceptions import InvalidProblem, TcfppError
+from tcfpp_core.maps._writer import write_or_check
 from tcfpp_core.problem import Problem, WorldMap, problem_from_dict, problem_to_dict
 from tcfpp_core.sim.evaluate import evaluate_path
 
@@ -215,31 +214,13 @@ def build_all() -> list[dict[str, Any]]:
     return [build_scenario2(n) for n in SCENARIO2_SOURCES]
 
 
-_NUMBER_LIST = re.compile(r"\[\s*(-?[\d.e+-]+),\s*(-?[\d.e+-]+)\s*\]")
-
-
-def _dump(data: dict[str, Any]) -> str:
-    """Indented JSON with every ``[x, y]`` pair kept on one line."""
-    return _NUMBER_LIST.sub(r"[\1, \2]", json.dumps(data, indent=2)) + "\n"
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Write (or with ``--check`` compare) ``maps/data/scenario2/<map>-s2.json``."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
     ap.add_argument("--check", action="store_true", help="compare, do not write")
     ap.add_argument("--out", type=Path, default=_DATA, help="output folder")
     args = ap.parse_args(argv)
-    stale = []
-    if not args.check:
-        args.out.mkdir(parents=True, exist_ok=True)
-    for data in build_all():
-        path = args.out / f"{data['name']}.json"
-        text = _dump(data)
-        if args.check:
-            if not path.exists() or path.read_text(encoding="utf-8") != text:
-                stale.append(path.name)
-        else:
-            path.write_text(text, encoding="utf-8")
+    stale = write_or_check(build_all(), args.out, check=args.check)
     if stale:
         sys.stderr.write(f"stale scenario 2 files: {', '.join(stale)}\n")
         return 1
