@@ -94,7 +94,7 @@ def _synthetic() -> list[dict[str, str]]:
 def test_group_means_by_hand() -> None:
     means = group_means(_synthetic())
     assert means["s1-dots"]["dijkstra"]["L_path"] == pytest.approx(9.0)
-    assert means["s1-dots"]["tcfpp"]["N_co"] == pytest.approx(1.5)
+    assert means["s1-dots"]["tcfpp"]["N_co"] == pytest.approx(2.0)  # reached runs only
     assert means["s1-dots"]["tcfpp"]["reached"] == 1
     assert means["s1-dots"]["voronoi"]["n"] == 2
     assert means["s2-dots"]["tcfpp"]["n"] == 0
@@ -102,10 +102,11 @@ def test_group_means_by_hand() -> None:
 
 def test_targets_by_hand() -> None:
     lines = check_targets(_synthetic())
-    assert lines[0].startswith("PASS: Scenario 1 (Dots)")  # 1.5 < 6
+    assert lines[0].startswith("PASS: Scenario 1 (Dots)")  # 2.0 < 6
     assert lines[1].startswith("N/A")
     # 11 / 9 = 1.222: within +30 %.
-    assert any(line.startswith("PASS: TCFPP path +22.2%") for line in lines)
+    # Only dots-2 reached the goal: 11 / 8 = 1.375, beyond +30 %.
+    assert any(line.startswith("FAIL: TCFPP path +37.5%") for line in lines)
     assert any(line.startswith("PASS: no N_cr") for line in lines)
     assert any(line.startswith("FAIL: goal reached in 1/2") for line in lines)
 

@@ -50,11 +50,11 @@ def _ok(rows: Sequence[dict[str, str]], variant: str) -> list[dict[str, str]]:
 def group_means(
     rows: Sequence[dict[str, str]], variant: str = "default"
 ) -> dict[str, dict[str, dict[str, Any]]]:
-    """group -> method -> {L_path, N_co, N_cr (means), n (rows), reached (TCFPP goal rate)}.
+    """group -> method -> {L_path, N_co, N_cr (means), n (rows), reached (TCFPP goal count)}.
 
-    Means are over every finished run of the group, including TCFPP runs whose policy
-    did not reach the goal (their metrics are those of the partial path); ``reached`` says
-    how many did.
+    Baseline means are over every finished run of the group. TCFPP means are over the runs
+    whose policy reached the goal only (a partial path's length and contact rates say
+    nothing about the planner's paths); ``n`` counts all TCFPP runs, ``reached`` those.
     """
     out: dict[str, dict[str, dict[str, Any]]] = {}
     ok = _ok(rows, variant)
@@ -63,8 +63,11 @@ def group_means(
         for method in METHODS:
             sel = [r for r in ok if r.get("group") == group and r.get("method") == method]
             stats: dict[str, Any] = {"n": len(sel)}
+            used = sel
+            if method == "tcfpp":
+                used = [r for r in sel if _truthy(r.get("planned_reached_goal"))]
             for name in ("L_path", "N_co", "N_cr"):
-                vals = [v for v in (_f(r, name) for r in sel) if v is not None]
+                vals = [v for v in (_f(r, name) for r in used) if v is not None]
                 stats[name] = sum(vals) / len(vals) if vals else None
             if method == "tcfpp":
                 stats["reached"] = sum(_truthy(r.get("planned_reached_goal")) for r in sel)
@@ -128,20 +131,28 @@ def check_targets(rows: Sequence[dict[str, str]], variant: str = "default") -> l
             out.append(f"N/A: {GROUP_TITLES[group]}: TCFPP N_co < Dijkstra N_co (no runs)")
             continue
         verdict = "PASS" if t["N_co"] < d["N_co"] else "FAIL"
+        tie = " (a tie: neither has any contact)" if t["N_co"] == d["N_co"] == 0 else ""
         out.append(
             f"{verdict}: {GROUP_TITLES[group]}: TCFPP N_co {t['N_co']:.2f} < "
-            f"Dijkstra N_co {d['N_co']:.2f}"
+            f"Dijkstra N_co {d['N_co']:.2f}{tie}"
         )
     ratios = []
-    for group in GROUPS:
-        t, d = means[group]["tcfpp"], means[group]["dijkstra"]
-        if t["L_path"] and d["L_path"]:
-            ratios.append(t["L_path"] / d["L_path"])
+    by_key: dict[str, dict[str, dict[str, str]]] = {}
+    for r in _ok(rows, variant):
+        by_key.setdefault(r.get("key", ""), {})[r.get("method", "")] = r
+    for methods in by_key.values():
+        t_row, d_row = methods.get("tcfpp"), methods.get("dijkstra")
+        if not t_row or not d_row or not _truthy(t_row.get("planned_reached_goal")):
+            continue
+        lt, ld = _f(t_row, "L_path"), _f(d_row, "L_path")
+        if lt and ld:
+            ratios.append(lt / ld)
     if ratios:
         r = sum(ratios) / len(ratios)
         out.append(
-            f"{'PASS' if r <= 1.3 else 'FAIL'}: TCFPP path {100 * (r - 1):+.1f}% vs Dijkstra "
-            f"on average over {len(ratios)} groups (target ≤ +30%)"
+            f"{'PASS' if r <= 1.3 else 'FAIL'}: TCFPP path {100 * (r - 1):+.1f}% longer than "
+            f"Dijkstra's on average over the {len(ratios)} cases that reached the goal "
+            "(target ≤ +30%)"
         )
     s1 = [
         r
