@@ -30,6 +30,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seeds", nargs="+", type=int, default=[0], help="training seeds")
     parser.add_argument("--timesteps", type=int, default=300_000, help="budget per run")
     parser.add_argument(
+        "--variants",
+        nargs="+",
+        default=["default"],
+        help="reward variants: default, pcr-0.0, pcr-1.0 (Table 3), no-ref (ablation)",
+    )
+    parser.add_argument(
         "--table3", action="store_true", help="also p_cr = 0 and 1.0 on Scenario 2 Dots"
     )
     parser.add_argument(
@@ -46,16 +52,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _specs(args: argparse.Namespace) -> list[RunSpec]:
     from tcfpp_core.exceptions import InvalidOption
-    from tcfpp_core.experiment.cases import GROUPS, build_specs
+    from tcfpp_core.experiment.cases import GROUPS, VARIANTS, build_specs
     from tcfpp_core.learning.params import DQNParams
 
     for g in args.groups:
         if g not in GROUPS:
             raise InvalidOption(f"unknown group; known: {sorted(GROUPS)}", "groups")
+    for v in args.variants:
+        if v not in VARIANTS:
+            raise InvalidOption(f"unknown variant; known: {list(VARIANTS)}", "variants")
+    if not 1 <= args.jobs <= 64:
+        raise InvalidOption("must be between 1 and 64", "jobs")
     DQNParams(total_timesteps=args.timesteps)  # validates the budget
-    specs = build_specs(args.groups, args.seeds, ("default",), args.timesteps, args.maps)
+    specs = build_specs(args.groups, args.seeds, args.variants, args.timesteps, args.maps)
     if args.table3:
-        specs += build_specs(["s2-dots"], args.seeds, ("pcr-0.0", "pcr-1.0"), args.timesteps)
+        specs += build_specs(
+            ["s2-dots"], args.seeds, ("pcr-0.0", "pcr-1.0"), args.timesteps, args.maps
+        )
     if args.ablation:
         specs += build_specs(args.groups, args.seeds, ("no-ref",), args.timesteps, args.maps)
     return specs

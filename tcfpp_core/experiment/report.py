@@ -138,8 +138,8 @@ def check_targets(rows: Sequence[dict[str, str]], variant: str = "default") -> l
         )
     ratios = []
     by_key: dict[str, dict[str, dict[str, str]]] = {}
-    for r in _ok(rows, variant):
-        by_key.setdefault(r.get("key", ""), {})[r.get("method", "")] = r
+    for row in _ok(rows, variant):
+        by_key.setdefault(row.get("key", ""), {})[row.get("method", "")] = row
     for methods in by_key.values():
         t_row, d_row = methods.get("tcfpp"), methods.get("dijkstra")
         if not t_row or not d_row or not _truthy(t_row.get("planned_reached_goal")):
@@ -148,9 +148,10 @@ def check_targets(rows: Sequence[dict[str, str]], variant: str = "default") -> l
         if lt and ld:
             ratios.append(lt / ld)
     if ratios:
-        r = sum(ratios) / len(ratios)
+        mean_ratio = sum(ratios) / len(ratios)
         out.append(
-            f"{'PASS' if r <= 1.3 else 'FAIL'}: TCFPP path {100 * (r - 1):+.1f}% longer than "
+            f"{'PASS' if mean_ratio <= 1.3 else 'FAIL'}: TCFPP path "
+            f"{100 * (mean_ratio - 1):+.1f}% longer than "
             f"Dijkstra's on average over the {len(ratios)} cases that reached the goal "
             "(target ≤ +30%)"
         )
