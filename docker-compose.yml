@@ -3,7 +3,6 @@
 #   docker compose up --build --scale worker=4 # four workers (each trains one job at a time)
 # Set TCFPP_API_KEYS (comma-separated) in the environment or an .env file to require
 # `Authorization: Bearer <key>`; without it the API has one anonymous tenant.
-name: tcfpp
 
 x-tcfpp-env: &tcfpp-env
   TCFPP_REDIS_URL: redis://redis:6379/0

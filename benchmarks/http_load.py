@@ -8,7 +8,10 @@ the server's interpreter) in two phases:
    soon as the previous answer arrives; this measures the throughput the server sustains.
    By Little's law each client's latency there is about concurrency / throughput.
 2. open loop: the same clients sending at a fixed total rate (``--rate``, default 50 req/s),
-   the latency a client sees at that load.
+   the latency a client sees at that load;
+3. closed loop with ``wrk`` (Debian's ``wrk``; skipped when it is not installed): the same
+   20 connections from a load generator written in C, which takes far less of the two
+   cores from the server than the Python client does.
 
 Usage::
 
@@ -22,6 +25,7 @@ import asyncio
 import json
 import multiprocessing as mp
 import os
+import shutil
 import socket
 import statistics
 import subprocess
@@ -113,6 +117,58 @@ def _run_phase(
     return res
 
 
+_WRK_SCRIPT = """
+local bodies = {%s}
+local i = 0
+request = function()
+  i = i %% #bodies + 1
+  return wrk.format("POST", "/v1/reference-paths",
+                    {["Content-Type"] = "application/json"}, bodies[i])
+end
+done = function(summary, latency, requests)
+  io.write(string.format(
+    'WRK {"requests": %%d, "duration_us": %%d, "p50_us": %%d, "p90_us": %%d, "p99_us": %%d, '
+    .. '"status_errors": %%d, "socket_errors": %%d}\\n',
+    summary.requests, summary.duration, latency:percentile(50), latency:percentile(90),
+    latency:percentile(99), summary.errors.status,
+    summary.errors.connect + summary.errors.read + summary.errors.write
+      + summary.errors.timeout))
+end
+"""
+
+
+def _run_wrk(url: str, bodies: list[bytes], concurrency: int, duration: float) -> dict[str, Any]:
+    """Closed loop driven by ``wrk`` (one Lua script cycling the bodies)."""
+    import tempfile
+
+    items = ",".join(f"[==[{b.decode()}]==]" for b in bodies)
+    with tempfile.NamedTemporaryFile("w", suffix=".lua", delete=False) as fh:
+        fh.write(_WRK_SCRIPT % items)
+        script = fh.name
+    try:
+        out = subprocess.run(
+            ["wrk", "-t", "2", "-c", str(concurrency), "-d", f"{duration:g}s",
+             "--timeout", "30s", "-s", script, url],
+            capture_output=True, text=True, check=True, timeout=duration + 60,
+        ).stdout  # fmt: skip
+    finally:
+        os.unlink(script)
+    line = next(ln for ln in out.splitlines() if ln.startswith("WRK "))
+    w = json.loads(line[4:])
+    wall = w["duration_us"] / 1e6
+    return {
+        "requests": w["requests"],
+        "errors": {"status": w["status_errors"], "socket": w["socket_errors"]}
+        if w["status_errors"] or w["socket_errors"]
+        else {},
+        "wall_s": wall,
+        "throughput_rps": w["requests"] / wall,
+        "p50_ms": w["p50_us"] / 1e3,
+        "p90_ms": w["p90_us"] / 1e3,
+        "p99_ms": w["p99_us"] / 1e3,
+    }
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -163,6 +219,9 @@ def main() -> int:
         _run_phase(url, bodies, args.concurrency, args.warmup, None)
         closed = _run_phase(url, bodies, args.concurrency, args.duration, None)
         opened = _run_phase(url, bodies, args.concurrency, args.duration, args.rate)
+        wrk = (
+            _run_wrk(url, bodies, args.concurrency, args.duration) if shutil.which("wrk") else None
+        )
     finally:
         if proc is not None:
             proc.terminate()
@@ -170,13 +229,18 @@ def main() -> int:
     print(f"POST /v1/reference-paths, {len(bodies)} bundled maps, "
           f"{args.concurrency} concurrent clients, {args.workers} uvicorn workers, "
           f"{os.cpu_count()} CPUs")  # fmt: skip
-    for name, r in (("closed loop", closed), (f"open loop at {args.rate:g} req/s", opened)):
+    phases = [("closed loop", closed), (f"open loop at {args.rate:g} req/s", opened)]
+    if wrk is not None:
+        phases.append(("closed loop, wrk", wrk))
+    else:
+        print("wrk is not installed (apt-get install wrk): its phase was skipped")
+    for name, r in phases:
         print(
             f"{name:>24}: {r['requests']:6d} requests in {r['wall_s']:5.1f} s = "
             f"{r['throughput_rps']:6.1f} req/s; p50 {r['p50_ms']:6.1f} ms, "
             f"p90 {r['p90_ms']:6.1f} ms, p99 {r['p99_ms']:6.1f} ms; errors {r['errors'] or 0}"
         )
-    print(json.dumps({"closed_loop": closed, "open_loop": opened}, indent=2))
+    print(json.dumps({"closed_loop": closed, "open_loop": opened, "wrk": wrk}, indent=2))
     return 0
 
 
