@@ -7,12 +7,14 @@ objects once through :func:`~tcfpp_core.problem.problem_from_dict` (which raises
 
 from __future__ import annotations
 
+import threading
 from typing import Any
 
 from tcfpp_core.exceptions import InvalidOption, InvalidPath, TcfppError
 from tcfpp_core.problem import Problem, parse_point, problem_from_dict
 
 __all__ = [
+    "CPU_SLOT",
     "evaluate",
     "get_map",
     "list_maps",
@@ -20,6 +22,19 @@ __all__ = [
     "reference_path",
     "reference_path_result",
 ]
+
+
+CPU_SLOT = threading.Lock()
+"""One CPU-bound core call at a time per process.
+
+FastAPI runs the synchronous routes in a pool of up to 40 threads. The searches are
+pure-Python CPU work that hold the GIL most of the time, so letting 20 of them interleave
+in one process only adds GIL hand-offs: measured with ``benchmarks/http_load.py``
+(20 clients, 2 uvicorn processes, idle machine), the wrk closed loop gave 127 requests/s
+without this lock and 149 with it. Parallelism comes from uvicorn processes, one per
+core. (The core is thread-safe without it:
+``tests/test_homotopy_concurrency.py``.)
+"""
 
 
 def parse_problem(data: dict[str, Any], *, max_obstacles: int, where: str = "") -> Problem:
@@ -45,7 +60,8 @@ def reference_path_result(problem: Problem, *, method: str = "default", k: int =
     if method not in ("default", "yen"):
         raise InvalidOption(f"must be 'default' or 'yen', got {method!r}", "method")
     params = HomotopyParams(method=method, k=k)
-    return compute_reference_path(problem, params)
+    with CPU_SLOT:
+        return compute_reference_path(problem, params)
 
 
 def reference_path(
@@ -79,7 +95,8 @@ def evaluate(
             pts.append(parse_point(p, f"path[{i}]"))
         except Exception as exc:
             raise InvalidPath(getattr(exc, "message", str(exc)), f"path[{i}]") from None
-    evaluation = evaluate_path(problem, pts, record_trace=record_trace)
+    with CPU_SLOT:
+        evaluation = evaluate_path(problem, pts, record_trace=record_trace)
     result: dict[str, Any] = evaluation.to_dict()
     return result
 
