@@ -26,6 +26,7 @@ import shapely
 from shapely.geometry import LineString
 
 from tcfpp_core._types import HSignature, Point, Polyline
+from tcfpp_core.learning.train import build_env
 from tcfpp_core.problem import Problem
 
 __all__ = [
@@ -228,8 +229,6 @@ def plan_with_policy(
     """
     from stable_baselines3 import DQN
 
-    from tcfpp_core.learning.train import build_env
-
     model = DQN.load(str(policy_path), device="cpu")
     return plan_with_model(
         model,
@@ -241,7 +240,6 @@ def plan_with_policy(
         use_reference=use_reference,
         seed=seed,
         tolerance=tolerance,
-        _build_env=build_env,
     )
 
 
@@ -256,12 +254,9 @@ def plan_with_model(
     use_reference: bool = True,
     seed: int = 0,
     tolerance: float = DEFAULT_SIMPLIFY_TOLERANCE,
-    _build_env: Any = None,
 ) -> PlannedPath:
     """As :func:`plan_with_policy`, for a model already in memory."""
-    if _build_env is None:
-        from tcfpp_core.learning.train import build_env as _build_env
-    env = _build_env(
+    env = build_env(
         problem,
         reference_path,
         reward=reward,
