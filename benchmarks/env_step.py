@@ -30,9 +30,12 @@ from tcfpp_core.problem import Cable
 from tcfpp_core.sim.evaluate import evaluate_path
 from tcfpp_core.sim.paths import path_length
 
-# A ~20 m lawn-mower path through the free lanes of dots-1 (obstacle rows at 2.1–2.9,
-# 4.6–5.4, 7.1–7.9 m): 1.25 + 8 + 2.5 + 8 + 0.25 = 20 m.
-PATH_20M = [(1.0, 5.0), (1.0, 3.75), (9.0, 3.75), (9.0, 6.25), (1.0, 6.25), (1.0, 6.5)]
+# A 20 m lawn-mower path through the free lanes of dots-1 (obstacle rows at 3.15–4.35,
+# 6.9–8.1, 10.65–11.85 m): 1.875 + 12 + 3.75 + 2.4 = 20.025 m.
+PATH_20M = [(1.5, 7.5), (1.5, 5.625), (13.5, 5.625), (13.5, 9.375), (11.1, 9.375)]
+
+CABLE_M = 15.0
+"""Cable length of the step-rate measurement [m] (issue 3: a Dots problem, 15 m cable)."""
 
 
 def _reference(problem: object) -> list[tuple[float, float]]:
@@ -68,8 +71,9 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=20)
     args = ap.parse_args()
 
-    problem = load_problem("dots-1")
-    ref = _reference(problem)
+    base = load_problem("dots-1")
+    problem = dataclasses.replace(base, cable=Cable(base.cable.base, CABLE_M, None))
+    ref = _reference(base)
     env = TetheredRobotEnv(problem, ref)
     _env_rate(env, 2000)  # warm-up (numba cache load / compile)
     rate, episodes = _env_rate(env, args.steps)

@@ -33,6 +33,7 @@ def run(args: argparse.Namespace) -> int:
     from cli._io import print_json, read_problem
     from tcfpp_core.exceptions import InfeasibleGoal, InvalidOption
     from tcfpp_core.homotopy.reference import compute_reference_path
+    from tcfpp_core.learning.guide import guide_path
     from tcfpp_core.learning.params import DQNParams
     from tcfpp_core.learning.rollout import plan_with_policy
     from tcfpp_core.learning.train import TrainingProgress, problem_hash, train_policy
@@ -53,6 +54,7 @@ def run(args: argparse.Namespace) -> int:
     ref = compute_reference_path(problem)
     if not ref.feasible or ref.reference_path is None:
         raise InfeasibleGoal(ref.message or "the goal is unreachable with this cable", "goal")
+    guide = guide_path(problem, ref.h_signature or (), ref.reference_path)
     out_dir = Path(args.out)
     policy_file = out_dir / f"policy-{problem_hash(problem)[:12]}-s{args.seed}.zip"
 
@@ -77,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         outcome = train_policy(
             problem,
-            ref.reference_path,
+            guide,
             params,
             seed=args.seed,
             use_reference=not args.no_reference,
@@ -90,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
             bar.close()
     assert outcome.policy_path is not None
     planned = plan_with_policy(
-        outcome.policy_path, problem, ref.reference_path, use_reference=not args.no_reference
+        outcome.policy_path, problem, guide, use_reference=not args.no_reference
     )
     evaluation = evaluate_path(problem, planned.path)
     print_json(
@@ -101,6 +103,7 @@ def run(args: argparse.Namespace) -> int:
             "metadata_file": str(outcome.metadata_path),
             "reference_path": [list(p) for p in ref.reference_path],
             "reference_h_signature": list(ref.h_signature or ()),
+            "guide_path": [list(p) for p in guide],
             "training": outcome.progress.to_dict(),
         }
     )

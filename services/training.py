@@ -185,6 +185,7 @@ def fail_timed_out(ctx: ServiceContext, job_id: str, limit_s: float) -> bool:
 def _train_and_store(
     ctx: ServiceContext, rec: Any, att: _Attempt
 ) -> tuple[str, dict[str, Any] | None, dict[str, Any] | None]:
+    from tcfpp_core.learning.guide import guide_path
     from tcfpp_core.learning.params import DQNParams
     from tcfpp_core.learning.rollout import plan_with_policy
     from tcfpp_core.learning.train import train_policy
@@ -194,9 +195,9 @@ def _train_and_store(
     training = dict(rec.training)
     seed = int(training.pop("seed", 0))
     params = DQNParams.from_dict(training)
-    reference = [
-        (float(p[0]), float(p[1])) for p in (rec.reference or {}).get("reference_path") or []
-    ]
+    stored = rec.reference or {}
+    shortest = tuple((float(p[0]), float(p[1])) for p in stored.get("reference_path") or [])
+    reference = guide_path(problem, tuple(stored.get("h_signature") or ()), shortest)
     with tempfile.TemporaryDirectory(prefix="tcfpp-job-") as tmp:
         outcome = train_policy(
             problem,

@@ -134,7 +134,7 @@ def test_render_compares_several_paths(tmp_path: Path, files: dict[str, Path]) -
 
 
 BAD_PATHS = [
-    ("outside-map", '{"path": [[1, 5], [12, 5]]}', "path[1]"),
+    ("outside-map", '{"path": [[1, 5], [17, 5]]}', "path[1]"),
     ("one-point", '{"path": [[1, 5]]}', "path"),
     ("not-a-pair", '{"path": [[1, 5], [2]]}', "path[1]"),
     ("nan", '{"path": [[1, 5], [NaN, 5]]}', "path[1]"),

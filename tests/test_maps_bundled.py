@@ -60,32 +60,36 @@ def test_bundled_map_is_a_sensible_problem(name: str) -> None:
     assert isinstance(p, Problem)
     assert p.name == name
     assert p.scenario == 1 and "nodes" not in data["cable"]
-    assert (p.map.width, p.map.height) == (10.0, 10.0)
+    assert (p.map.width, p.map.height) == (15.0, 15.0)
     assert p.robot.radius == 0.5
     family = name.rsplit("-", 1)[0]
     n = len(p.map.obstacles)
     if family == "dots":
         assert 9 <= n <= 20
-        # small squares, 0.5 - 0.9 m
+        # small squares, 0.75 - 1.35 m
         for ob in p.map.obstacles:
             w, h = ob.max[0] - ob.min[0], ob.max[1] - ob.min[1]  # type: ignore[union-attr]
-            assert w == pytest.approx(h) and 0.5 - 1e-9 <= w <= 0.9 + 1e-9
+            assert w == pytest.approx(h, abs=3e-3) and 0.75 - 3e-3 <= w <= 1.35 + 3e-3
+        # every gap leaves the 1 m robot at least 0.95 m to spare
+        shapes = p.map.shapes
+        gaps = [a.distance(b) for i, a in enumerate(shapes) for b in shapes[i + 1 :]]
+        assert min(gaps) >= 1.95 - 1e-6
     elif family == "two-bars":
         assert n == 2
-        # the two bars touch opposite walls and leave one passage 1.2 - 2 m wide
+        # the two bars touch opposite walls and leave one passage 1.95 - 2.4 m wide
         a, b = p.map.shapes
-        assert 1.2 <= a.distance(b) <= 2.0
+        assert 1.95 - 1e-6 <= a.distance(b) <= 2.4 + 1e-6
     else:
         assert n >= 5
         kinds = {type(o).__name__ for o in p.map.obstacles}
         assert kinds == {"Rectangle", "Polygon"}
     # the goal is several metres away and not in line of sight of the start
-    assert math.dist(p.start.xy, p.goal.xy) >= 5.0
+    assert math.dist(p.start.xy, p.goal.xy) >= 7.5
     sight = shapely.LineString([p.start.xy, p.goal.xy]).buffer(p.robot.radius)
     assert any(sight.intersects(s) for s in p.map.shapes)
     # the base is near the start (the straight cable was checked by problem_from_dict)
-    assert math.dist(p.cable.base, p.start.xy) <= 2.5
-    assert 12.0 <= p.cable.length <= 18.0
+    assert math.dist(p.cable.base, p.start.xy) <= 3.75
+    assert 18.0 <= p.cable.length <= 27.0
 
 
 def test_complex_family_has_triangles_pentagons_and_non_convex_polygons() -> None:
@@ -102,11 +106,6 @@ def test_complex_family_has_triangles_pentagons_and_non_convex_polygons() -> Non
             if shape.convex_hull.area > shape.area + 1e-9:
                 counts["non-convex"] += 1
     assert all(v >= 3 for v in counts.values()), counts
-
-
-def test_dots_maps_share_a_15_m_cable_benchmark_map() -> None:
-    # the simulator benchmark (issue 3) uses a Dots map with a 15 m cable
-    assert load_problem("dots-1").cable.length == 15.0
 
 
 def test_committed_files_match_the_generator() -> None:

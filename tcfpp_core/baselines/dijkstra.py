@@ -49,11 +49,25 @@ class DijkstraParams:
     shorten: bool = True
     """Apply class-preserving line-of-sight shortening to the grid path."""
 
+    preferred_margin: float = 0.0
+    """Soft clearance [m] beyond ``radius + margin``: a grid step whose clearance falls short
+    of it by a fraction ``f`` costs ``1 + preferred_weight * f**2`` times its length, so the
+    path keeps this margin where there is room and runs down the middle of narrower gaps
+    (the cost rises towards either side). 0: the plain shortest path. Shortening then
+    keeps ``radius + margin + preferred_margin`` or the grid path's own clearance."""
+
+    preferred_weight: float = 4.0
+    """Weight of the soft-clearance cost [1] (``preferred_margin > 0`` only)."""
+
     def __post_init__(self) -> None:
         if not (math.isfinite(self.resolution) and 0.01 <= self.resolution <= 1.0):
             raise InvalidOption("must be in [0.01, 1] m", "dijkstra.resolution")
         if not (math.isfinite(self.margin) and 0.0 <= self.margin <= 1.0):
             raise InvalidOption("must be in [0, 1] m", "dijkstra.margin")
+        if not (math.isfinite(self.preferred_margin) and 0.0 <= self.preferred_margin <= 2.0):
+            raise InvalidOption("must be in [0, 2] m", "dijkstra.preferred_margin")
+        if not (math.isfinite(self.preferred_weight) and 0.0 <= self.preferred_weight <= 1e3):
+            raise InvalidOption("must be in [0, 1000]", "dijkstra.preferred_weight")
 
 
 def _check_signature(h_signature: object) -> HSignature:
@@ -124,13 +138,18 @@ def homotopic_dijkstra(
     gy = (np.arange(ny) + 0.5) * (problem.map.height / ny)
     px, py = np.meshgrid(gx, gy)  # [iy, ix]
     flat = np.column_stack([px.ravel(), py.ravel()])
-    free = (clearances(field, [tuple(p) for p in flat]) >= need).reshape(ny, nx)
+    clear = clearances(field, [tuple(p) for p in flat])
+    free = (clear >= need).reshape(ny, nx)
     n = nx * ny
     coords: list[Point] = [(float(x), float(y)) for x, y in flat]
     adj: Adjacency = [[] for _ in range(n + 2)]
     us, vs = _grid_edges(free)
     words = segment_words(flat[us], flat[vs], anchors)
     lengths = np.hypot(*(flat[vs] - flat[us]).T)
+    if params.preferred_margin > 0:
+        short = np.clip(1.0 - (clear - need) / params.preferred_margin, 0.0, 1.0)
+        factor = 1.0 + params.preferred_weight * short**2
+        lengths = lengths * 0.5 * (factor[us] + factor[vs])
     for u, v, w, word in zip(us.tolist(), vs.tolist(), lengths.tolist(), words, strict=True):
         adj[u].append((v, w, word))
     s, g = n, n + 1
@@ -170,5 +189,5 @@ def homotopic_dijkstra(
     walk = h_augmented_shortest_path(coords, adj, s, g, sig)
     path = [coords[v] for v in walk]
     if params.shorten:
-        return shorten_in_class(field, path, anchors, need)
+        return shorten_in_class(field, path, anchors, need + params.preferred_margin)
     return tuple(path)

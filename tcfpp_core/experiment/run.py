@@ -92,6 +92,7 @@ def run_spec(spec: RunSpec, out_dir: Path, policy_dir: Path) -> tuple[list[dict[
     from tcfpp_core.baselines.dijkstra import homotopic_dijkstra
     from tcfpp_core.baselines.voronoi import homotopic_voronoi
     from tcfpp_core.homotopy.reference import compute_reference_path
+    from tcfpp_core.learning.guide import guide_path
     from tcfpp_core.learning.params import DQNParams
     from tcfpp_core.learning.rollout import plan_with_policy
     from tcfpp_core.learning.train import train_policy
@@ -113,7 +114,8 @@ def run_spec(spec: RunSpec, out_dir: Path, policy_dir: Path) -> tuple[list[dict[
         ref = compute_reference_path(problem)
         if not ref.feasible or ref.reference_path is None:
             raise RuntimeError(f"no feasible reference path for {spec.map_name}")
-        ref_path: Polyline = tuple(ref.reference_path)
+        ref_path: Polyline = guide_path(problem, ref.h_signature or (), ref.reference_path)
+        record["shortest_reference_path"] = [list(p) for p in ref.reference_path]
         record["reference_path"] = [list(p) for p in ref_path]
         record["reference_h_signature"] = list(ref.h_signature or ())
         reward = _reward_for(spec)

@@ -61,8 +61,11 @@ __all__ = [
 METADATA_MEMBER = "tcfpp_metadata.json"
 """Name of the metadata member added to the stable-baselines3 zip."""
 
-DEFAULT_EVAL_INTERVAL = 10_000
-"""Steps between greedy evaluations of the policy during training [environment steps]."""
+DEFAULT_EVAL_INTERVAL = 2_000
+"""Steps between greedy evaluations of the policy during training [environment steps].
+The greedy policy changes a lot from one evaluation to the next on the bundled maps, so
+evaluations are frequent; each costs one greedy episode, about 5% of the training time in
+all at this interval."""
 
 _STATS_WINDOW = 100
 """Episodes over which mean reward and goal-reached rate are taken (as SB3's logger)."""

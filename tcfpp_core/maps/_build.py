@@ -6,12 +6,15 @@ for the jittered and scattered Dots maps), so the committed files can be checked
 ``python -m tcfpp_core.maps._build --check``.
 
 Three families after the paper's §6.2 (inspired by Bhardwaj et al. 2017), five maps each,
-all ``10 m x 10 m`` with the paper's robot radius 0.5 m:
+all ``15 m x 15 m`` with the paper's robot radius 0.5 m. The layouts are drawn in a 10 m
+frame and scaled by :data:`_SCALE` (1.5) on output, robot radius excepted, so that each gap
+leaves the 1 m robot room to spare at the paper's 0.2 m / 10° state grid (see
+``docs/maps.md``); the sizes below are those of the output:
 
-* ``dots-*``: cluttered small square obstacles (0.5-0.9 m) in lattices, offset lattices,
+* ``dots-*``: cluttered small square obstacles (0.75-1.35 m) in lattices, offset lattices,
   jittered lattices and scattered layouts; many homotopy classes;
-* ``two-bars-*``: two rooms joined by one narrow passage (1.3-1.6 m wide) formed by two
-  wall bars 0.4 m thick; one homotopy class between the rooms, many geometric choices;
+* ``two-bars-*``: two rooms joined by one narrow passage (1.95-2.4 m wide) formed by two
+  wall bars 0.6 m thick; one homotopy class between the rooms, many geometric choices;
 * ``complex-*``: unstructured layouts of rectangles, triangles, pentagons and non-convex
   L/U polygons of various sizes.
 
@@ -49,16 +52,25 @@ from tcfpp_core.problem import Problem, problem_from_dict
 
 __all__ = ["build_all", "check_map", "main", "markdown_table"]
 
-_SIZE = 10.0
+_LAYOUT = 10.0
+"""Width and height of the frame the layouts below are drawn in [layout units]."""
+
+_SCALE = 1.5
+"""Metres per layout unit. Drawn at 1 m per unit, the maps left gaps of 1.3-1.4 m: a band
+of +-0.15-0.2 m for the centre of the 1 m robot, narrower than the paper's 0.2 m / 10° state
+grid can steer through, and DQN agents trained there crashed in the first gaps (see
+``docs/results.md``). At 1.5 the narrowest gap is 1.95 m."""
+
+_SIZE = _LAYOUT * _SCALE
 """Width and height of every bundled map [m]."""
 
 _RADIUS = 0.5
 """Robot radius [m], paper §5.3."""
 
-_MIN_GAP = 1.3
+_MIN_GAP = 1.3 * _SCALE
 """Smallest gap [m] between two non-touching obstacles (robot diameter 1 m + margin)."""
 
-_MIN_WALL_GAP = 1.1
+_MIN_WALL_GAP = 1.1 * _SCALE
 """Smallest gap [m] between an obstacle and a wall it does not touch."""
 
 _CABLE_MARGIN = 1.15
@@ -108,6 +120,19 @@ def _regular(cx: float, cy: float, radius: float, n: int, phase_deg: float = 90.
     )
 
 
+def _scaled_obstacle(ob: Obs) -> Obs:
+    if ob["type"] == "rectangle":
+        return {
+            "type": "rectangle",
+            "min": [_r(v * _SCALE) for v in ob["min"]],
+            "max": [_r(v * _SCALE) for v in ob["max"]],
+        }
+    return {
+        "type": ob["type"],
+        "vertices": [[_r(x * _SCALE), _r(y * _SCALE)] for x, y in ob["vertices"]],
+    }
+
+
 def _problem(
     name: str,
     description: str,
@@ -117,15 +142,22 @@ def _problem(
     base: tuple[float, float],
     cable_length: float,
 ) -> dict[str, Any]:
+    """A problem dict from a layout in layout units (scaled by :data:`_SCALE` here)."""
     theta = math.atan2(goal[1] - start[1], goal[0] - start[0])
+    sx, sy = (_r(v * _SCALE) for v in start)
+    gx, gy = (_r(v * _SCALE) for v in goal)
     return {
         "name": name,
         "description": description,
-        "map": {"width": _SIZE, "height": _SIZE, "obstacles": obstacles},
+        "map": {
+            "width": _SIZE,
+            "height": _SIZE,
+            "obstacles": [_scaled_obstacle(ob) for ob in obstacles],
+        },
         "robot": {"radius": _RADIUS},
-        "start": {"x": start[0], "y": start[1], "theta": round(theta, 4)},
-        "goal": {"x": goal[0], "y": goal[1]},
-        "cable": {"base": [base[0], base[1]], "length": cable_length},
+        "start": {"x": sx, "y": sy, "theta": round(theta, 4)},
+        "goal": {"x": gx, "y": gy},
+        "cable": {"base": [_r(v * _SCALE) for v in base], "length": _r(cable_length * _SCALE)},
     }
 
 
@@ -135,10 +167,11 @@ def _problem(
 
 
 def _gaps_ok(shape: shapely.Polygon, others: Sequence[shapely.Polygon]) -> bool:
+    """The gap rules for a square in layout units (the rules are in metres)."""
     x0, y0, x1, y1 = shape.bounds
-    if min(x0, y0, _SIZE - x1, _SIZE - y1) < _MIN_WALL_GAP:
+    if min(x0, y0, _LAYOUT - x1, _LAYOUT - y1) * _SCALE < _MIN_WALL_GAP:
         return False
-    return all(shape.distance(o) >= _MIN_GAP for o in others)
+    return all(shape.distance(o) * _SCALE >= _MIN_GAP for o in others)
 
 
 def _scatter(
@@ -178,7 +211,7 @@ def _dots() -> list[dict[str, Any]]:
     maps.append(
         _problem(
             "dots-1",
-            "Dots: regular 3x3 lattice of 0.8 m squares (pitch 2.5 m); start and goal on "
+            "Dots: regular 3x3 lattice of 1.2 m squares (pitch 3.75 m); start and goal on "
             "opposite sides of the middle row.",
             obs,
             (1.0, 5.0),
@@ -192,7 +225,7 @@ def _dots() -> list[dict[str, Any]]:
     maps.append(
         _problem(
             "dots-2",
-            "Dots: regular 4x4 lattice of 0.6 m squares (pitch 2 m, gaps 1.4 m); diagonal "
+            "Dots: regular 4x4 lattice of 0.9 m squares (pitch 3 m, gaps 2.1 m); diagonal "
             "crossing.",
             obs,
             (1.0, 3.0),
@@ -209,7 +242,7 @@ def _dots() -> list[dict[str, Any]]:
     maps.append(
         _problem(
             "dots-3",
-            "Dots: offset lattice, alternate rows of three and two 0.7 m squares.",
+            "Dots: offset lattice, alternate rows of three and two 1.05 m squares.",
             obs,
             (1.0, 1.0),
             (8.5, 9.0),
@@ -225,7 +258,7 @@ def _dots() -> list[dict[str, Any]]:
     maps.append(
         _problem(
             "dots-4",
-            "Dots: jittered 4x3 lattice (jitter +-0.3 m) of 0.5-0.9 m squares (seed 20264).",
+            "Dots: jittered 4x3 lattice (jitter +-0.45 m) of 0.75-1.35 m squares (seed 20264).",
             obs,
             start,
             goal,
@@ -236,12 +269,14 @@ def _dots() -> list[dict[str, Any]]:
     # dots-5: scattered squares (dart throwing on a fine candidate list), 0.5-0.9 m.
     rng = np.random.default_rng(20263)
     start, goal, base = (1.0, 1.0), (9.0, 9.0), (0.5, 0.0)
-    cand = [(float(x), float(y)) for x, y in rng.uniform(1.3, 8.7, size=(600, 2))]
+    # the first square sits on the diagonal, so that no straight route crosses the map
+    cand = [(5.0, 5.0)] + [(float(x), float(y)) for x, y in rng.uniform(1.3, 8.7, size=(600, 2))]
     obs = _scatter(rng, cand, 0.0, (0.5, 0.6), (start, goal, base))[:20]
     maps.append(
         _problem(
             "dots-5",
-            "Dots: scattered 0.5-0.6 m squares (dart throwing, seed 20263); corner to corner.",
+            "Dots: scattered 0.75-0.9 m squares (dart throwing, seed 20263, the first one on "
+            "the diagonal); corner to corner.",
             obs,
             start,
             goal,
@@ -262,7 +297,7 @@ def _two_bars() -> list[dict[str, Any]]:
     maps = [
         _problem(
             "two-bars-1",
-            "Two bars: vertical wall at x=5 with a 1.6 m passage in the middle.",
+            "Two bars: vertical wall at x=7.5 with a 2.4 m passage in the middle.",
             [_rect(5.0 - t / 2, 0.0, 5.0 + t / 2, 4.2), _rect(5.0 - t / 2, 5.8, 5.0 + t / 2, 10.0)],
             (1.5, 8.0),
             (8.5, 8.0),
@@ -271,7 +306,7 @@ def _two_bars() -> list[dict[str, Any]]:
         ),
         _problem(
             "two-bars-2",
-            "Two bars: vertical wall at x=6 with a 1.5 m passage near the top.",
+            "Two bars: vertical wall at x=9 with a 2.25 m passage near the top.",
             [_rect(6.0 - t / 2, 0.0, 6.0 + t / 2, 7.0), _rect(6.0 - t / 2, 8.5, 6.0 + t / 2, 10.0)],
             (2.0, 2.5),
             (8.5, 2.0),
@@ -280,7 +315,7 @@ def _two_bars() -> list[dict[str, Any]]:
         ),
         _problem(
             "two-bars-3",
-            "Two bars: horizontal wall at y=5 with a 1.6 m passage on the left.",
+            "Two bars: horizontal wall at y=7.5 with a 2.4 m passage on the left.",
             [_rect(0.0, 5.0 - t / 2, 2.2, 5.0 + t / 2), _rect(3.8, 5.0 - t / 2, 10.0, 5.0 + t / 2)],
             (7.5, 2.0),
             (7.5, 8.0),
@@ -289,7 +324,7 @@ def _two_bars() -> list[dict[str, Any]]:
         ),
         _problem(
             "two-bars-4",
-            "Two bars: overlapping bars from opposite walls; the rooms meet through a 1.4 m "
+            "Two bars: overlapping bars from opposite walls; the rooms meet through a 2.1 m "
             "corridor between them (S-shaped route).",
             [_rect(0.0, 3.8, 6.0, 3.8 + t), _rect(4.0, 5.6, 10.0, 5.6 + t)],
             (3.0, 2.0),
@@ -299,7 +334,7 @@ def _two_bars() -> list[dict[str, Any]]:
         ),
         _problem(
             "two-bars-5",
-            "Two bars: vertical wall at x=3.5 with a narrow 1.3 m passage near the bottom.",
+            "Two bars: vertical wall at x=5.25 with a narrow 1.95 m passage near the bottom.",
             [_rect(3.5 - t / 2, 0.0, 3.5 + t / 2, 2.0), _rect(3.5 - t / 2, 3.3, 3.5 + t / 2, 10.0)],
             (1.5, 8.0),
             (8.0, 7.0),

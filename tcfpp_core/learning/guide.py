@@ -1,0 +1,76 @@
+"""The path that guides training: the reference path's class, drawn with room to spare.
+
+Algorithm 2 returns the *shortest* path of the chosen class, which touches the grown
+obstacles (clearance exactly ``r``) at every corner and in every gap. An agent rewarded for
+reaching its waypoints (Eq. 3) within the robot radius cuts those corners into the
+obstacles, and at the paper's 0.2 m / 10° state grid it cannot hold a line that leaves it
+no room. The guide is therefore the Homotopic Dijkstra path of the *same class* with a
+soft clearance cost (:attr:`DijkstraParams.preferred_margin`): it keeps ``margin`` [m]
+beyond the robot radius where there is room and runs down the middle of narrower gaps.
+
+The class, hence the cable the path leaves and its feasibility, stays the one Algorithm 2
+chose; only the drawing changes. Measured on the bundled maps, a simple heading
+controller on the 3 discrete actions reached the goal along the guide on 19 of 20 maps and
+along the shortest path on none (``docs/learning.md``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from tcfpp_core._types import HSignature, Polyline
+from tcfpp_core.exceptions import InvalidOption, NoPath
+from tcfpp_core.problem import Problem
+
+__all__ = ["GuideParams", "guide_path"]
+
+
+@dataclass(frozen=True)
+class GuideParams:
+    """How the guide is drawn (not in the paper; our choice, see the module doc).
+
+    Attributes:
+        margin: preferred clearance beyond the robot radius [m].
+        weight: cost weight of falling short of it (``DijkstraParams.preferred_weight``).
+        resolution: grid spacing of the search [m].
+    """
+
+    margin: float = 0.5
+    weight: float = 4.0
+    resolution: float = 0.1
+
+    def __post_init__(self) -> None:
+        for name, lo, hi in (("margin", 0.0, 2.0), ("weight", 0.0, 1e3), ("resolution", 0.01, 1.0)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not lo <= v <= hi:
+                raise InvalidOption(f"must be a number in [{lo:g}, {hi:g}]", f"guide.{name}")
+
+
+DEFAULT_GUIDE = GuideParams()
+
+
+def guide_path(
+    problem: Problem,
+    h_signature: HSignature,
+    reference_path: Polyline,
+    params: GuideParams = DEFAULT_GUIDE,
+) -> Polyline:
+    """The guide of class ``h_signature`` (see the module doc).
+
+    Falls back to ``reference_path`` (the shortest path of the class) when the grid search
+    finds no path of the class, e.g. through a gap narrower than one grid cell allows, or
+    when ``params.margin`` is 0.
+    """
+    if params.margin == 0:
+        return tuple(reference_path)
+    from tcfpp_core.baselines.dijkstra import DijkstraParams, homotopic_dijkstra
+
+    grid = DijkstraParams(
+        resolution=params.resolution,
+        preferred_margin=params.margin,
+        preferred_weight=params.weight,
+    )
+    try:
+        return homotopic_dijkstra(problem, h_signature, grid)
+    except NoPath:
+        return tuple(reference_path)
