@@ -33,7 +33,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--variants",
         nargs="+",
         default=["default"],
-        help="reward variants: default, pcr-0.0, pcr-1.0 (Table 3), no-ref (ablation)",
+        help="reward variants: default, pcr-0.0, pcr-1.0 (Table 3), no-ref (ablation), "
+        "s2-tuned (our Scenario 2 setting, docs/results.md)",
     )
     parser.add_argument(
         "--table3", action="store_true", help="also p_cr = 0 and 1.0 on Scenario 2 Dots"
@@ -93,11 +94,17 @@ def _report(args: argparse.Namespace) -> dict[str, object]:
     (out / "targets.txt").write_text("\n".join(targets) + "\n", encoding="utf-8")
     if any(r.get("variant", "").startswith("pcr-") for r in rows):
         (out / "table3.md").write_text(table3_markdown(rows) + "\n", encoding="utf-8")
-    if any(r.get("variant") == "no-ref" for r in rows):
-        (out / "table2-no-ref.md").write_text(
-            table2_markdown(rows, "no-ref") + "\n", encoding="utf-8"
-        )
+    for variant in ("no-ref", "s2-tuned"):
+        if any(r.get("variant") == variant for r in rows):
+            (out / f"table2-{variant}.md").write_text(
+                table2_markdown(rows, variant) + "\n", encoding="utf-8"
+            )
+            (out / f"targets-{variant}.txt").write_text(
+                "\n".join(check_targets(rows, variant)) + "\n", encoding="utf-8"
+            )
     figs = plot_fig6(rows, out, Path(args.img))
+    if any(r.get("variant") == "s2-tuned" for r in rows):
+        figs += plot_fig6(rows, out, Path(args.img), variant="s2-tuned")
     return {"table2": str(out / "table2.md"), "targets": targets, "figures": [str(f) for f in figs]}
 
 

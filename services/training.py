@@ -197,7 +197,8 @@ def _train_and_store(
     params = DQNParams.from_dict(training)
     stored = rec.reference or {}
     shortest = tuple((float(p[0]), float(p[1])) for p in stored.get("reference_path") or [])
-    reference = guide_path(problem, tuple(stored.get("h_signature") or ()), shortest)
+    sig = stored.get("h_signature")
+    reference = shortest if sig is None else guide_path(problem, tuple(sig), shortest)
     with tempfile.TemporaryDirectory(prefix="tcfpp-job-") as tmp:
         outcome = train_policy(
             problem,

@@ -195,7 +195,9 @@ def plot_fig6(
     """Fig. 6-style figures, one PNG per group: each map with the three paths.
 
     Green: Homotopic Dijkstra, blue: Homotopic Voronoi, red: TCFPP (as the paper), dashed
-    grey: the reference path; the deployed cable of Scenario 2 in black.
+    grey: the reference path (the training guide); the deployed cable of Scenario 2 in
+    black. A variant other than ``default`` writes ``fig6-<group>-<variant>.png``, for the
+    groups it has runs in only.
     """
     import matplotlib
 
@@ -215,7 +217,10 @@ def plot_fig6(
         keys.setdefault(r["map"], r["key"])
     written = []
     img_dir.mkdir(parents=True, exist_ok=True)
+    suffix = "" if variant == "default" else f"-{variant}"
     for group, names in GROUPS.items():
+        if suffix and not any(n in keys for n in names):
+            continue
         fig, axes = plt.subplots(1, len(names), figsize=(4 * len(names), 4.3))
         for ax, name in zip(axes, names, strict=True):
             ax.set_aspect("equal")
@@ -254,9 +259,12 @@ def plot_fig6(
                 if pts:
                     px, py = zip(*pts, strict=True)
                     ax.plot(px, py, color=colours[method], lw=1.8)
-        fig.suptitle(f"{GROUP_TITLES[group]} — green: Dijkstra, blue: Voronoi, red: TCFPP")
+        fig.suptitle(
+            f"{GROUP_TITLES[group]}{f' ({variant})' if suffix else ''} — green: Dijkstra, "
+            "blue: Voronoi, red: TCFPP"
+        )
         fig.tight_layout()
-        out = img_dir / f"fig6-{group}.png"
+        out = img_dir / f"fig6-{group}{suffix}.png"
         fig.savefig(out, dpi=80)
         plt.close(fig)
         written.append(out)

@@ -9,9 +9,9 @@ soft clearance cost (:attr:`DijkstraParams.preferred_margin`): it keeps ``margin
 beyond the robot radius where there is room and runs down the middle of narrower gaps.
 
 The class, hence the cable the path leaves and its feasibility, stays the one Algorithm 2
-chose; only the drawing changes. Measured on the bundled maps, a simple heading
-controller on the 3 discrete actions reached the goal along the guide on 19 of 20 maps and
-along the shortest path on none (``docs/learning.md``).
+chose; only the drawing changes. On the 20 experiment problems, a plain heading controller
+on the paper's three actions reaches the goal along the guide on 19 and along the shortest
+path on 1 (``benchmarks/guide_tracking.py``, ``docs/learning.md``).
 """
 
 from __future__ import annotations

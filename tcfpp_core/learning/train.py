@@ -228,18 +228,24 @@ def _jsonable(obj: Any) -> Any:
 def _greedy_eval(model: Any, env: Any) -> tuple[bool, float]:
     """One greedy episode in ``env``: (reached the goal, return).
 
-    ``predict(deterministic=True)`` draws no random numbers and ``env`` is not the training
-    environment, so evaluating leaves the training trajectory exactly as it would be
-    without it.
+    The action is the arg-max of the Q-network, which is what ``predict(deterministic=True)``
+    returns for DQN (its observation preprocessing is the identity for our ``Box``), without
+    its per-call overhead: evaluations are frequent. It draws no random numbers and ``env``
+    is not the training environment, so evaluating leaves the training trajectory exactly
+    as it would be without it.
     """
+    import torch
+
+    q_net = model.q_net
     obs, _ = env.reset(seed=0)
     total = 0.0
-    while True:
-        action, _ = model.predict(obs, deterministic=True)
-        obs, reward, terminated, truncated, info = env.step(int(action))
-        total += float(reward)
-        if terminated or truncated:
-            return bool(info.get("reached_goal", False)), total
+    with torch.no_grad():
+        while True:
+            q = q_net(torch.as_tensor(obs, device=model.device).unsqueeze(0))
+            obs, reward, terminated, truncated, info = env.step(int(q.argmax(dim=1).item()))
+            total += float(reward)
+            if terminated or truncated:
+                return bool(info.get("reached_goal", False)), total
 
 
 def _make_callback(

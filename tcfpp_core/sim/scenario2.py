@@ -9,7 +9,7 @@ For each bundled Scenario 1 map (``dots-1..5``, ``complex-1..5``):
 3. make them the initial state of a Scenario 2 problem (``cable.nodes``);
 4. assign the next goal: the free point of a 0.25 m grid farthest from the robot (a long
    transfer through the workspace of the cable it laid, like the paper's Scenario 2 paths
-   of 11–19 m), at least ``r + 0.1`` m from every obstacle and ``r + 0.25`` m from the
+   of 11–19 m), at least ``r + 0.1`` m from every obstacle and ``r + 2`` m from the
    cable, whose reference path is feasible for the deployed cable.
 
    (A first version took the point nearest the Scenario 1 start, a return trip. Its
