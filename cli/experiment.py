@@ -78,6 +78,7 @@ def _specs(args: argparse.Namespace) -> list[RunSpec]:
 def _report(args: argparse.Namespace) -> dict[str, object]:
     from pathlib import Path
 
+    from tcfpp_core.experiment.cases import VARIANTS
     from tcfpp_core.experiment.harness import read_rows
     from tcfpp_core.experiment.report import (
         check_targets,
@@ -94,17 +95,23 @@ def _report(args: argparse.Namespace) -> dict[str, object]:
     (out / "targets.txt").write_text("\n".join(targets) + "\n", encoding="utf-8")
     if any(r.get("variant", "").startswith("pcr-") for r in rows):
         (out / "table3.md").write_text(table3_markdown(rows) + "\n", encoding="utf-8")
-    for variant in ("no-ref", "s2-tuned"):
-        if any(r.get("variant") == variant for r in rows):
-            (out / f"table2-{variant}.md").write_text(
-                table2_markdown(rows, variant) + "\n", encoding="utf-8"
-            )
-            (out / f"targets-{variant}.txt").write_text(
-                "\n".join(check_targets(rows, variant)) + "\n", encoding="utf-8"
-            )
     figs = plot_fig6(rows, out, Path(args.img))
-    if any(r.get("variant") == "s2-tuned" for r in rows):
-        figs += plot_fig6(rows, out, Path(args.img), variant="s2-tuned")
+    # Every other variant present (the ablation, s2-tuned) gets its own Table 2, targets
+    # and figures; the p_cr variants are Table 3's.
+    others = sorted(
+        {r.get("variant", "") for r in rows}
+        - {"default", ""}
+        - {v for v in VARIANTS if v.startswith("pcr-")}
+    )
+    for variant in others:
+        (out / f"table2-{variant}.md").write_text(
+            table2_markdown(rows, variant) + "\n", encoding="utf-8"
+        )
+        (out / f"targets-{variant}.txt").write_text(
+            "\n".join(check_targets(rows, variant)) + "\n", encoding="utf-8"
+        )
+        if variant != "no-ref":
+            figs += plot_fig6(rows, out, Path(args.img), variant=variant)
     return {"table2": str(out / "table2.md"), "targets": targets, "figures": [str(f) for f in figs]}
 
 
