@@ -33,8 +33,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--variants",
         nargs="+",
         default=["default"],
-        help="reward variants: default, pcr-0.0, pcr-1.0 (Table 3), no-ref (ablation), "
-        "s2-tuned (our Scenario 2 setting, docs/results.md)",
+        help="reward variants: default, pcr-0.0, pcr-1.0 (Table 3), no-ref (ablation)",
     )
     parser.add_argument(
         "--table3", action="store_true", help="also p_cr = 0 and 1.0 on Scenario 2 Dots"
@@ -96,7 +95,7 @@ def _report(args: argparse.Namespace) -> dict[str, object]:
     if any(r.get("variant", "").startswith("pcr-") for r in rows):
         (out / "table3.md").write_text(table3_markdown(rows) + "\n", encoding="utf-8")
     figs = plot_fig6(rows, out, Path(args.img))
-    # Every other variant present (the ablation, s2-tuned) gets its own Table 2, targets
+    # Every other variant present (the ablation, Table 3's) gets its own Table 2, targets
     # and figures; the p_cr variants are Table 3's.
     others = sorted(
         {r.get("variant", "") for r in rows}

@@ -35,11 +35,7 @@ def test_variants() -> None:
     assert RunSpec("s2-dots", "dots-1-s2", 0).p_cr is None
     assert not RunSpec("s1-dots", "dots-1", 0, "no-ref").use_reference
     assert RunSpec("s1-dots", "dots-1", 0).use_reference
-    tuned = RunSpec("s2-dots", "dots-1-s2", 0, "s2-tuned")
-    assert tuned.reward_overrides == {"r_goal": 400.0, "p_robot_obstacle": -20.0}
-    assert tuned.cr_excluded_nodes == 5 and tuned.use_reference
     assert RunSpec("s2-dots", "dots-1-s2", 0).reward_overrides == {}
-    assert RunSpec("s2-dots", "dots-1-s2", 0).cr_excluded_nodes is None
     assert RunSpec("s2-dots", "dots-1-s2", 0, "pcr-1.0").reward_overrides == {"p_cable_robot": -1.0}
 
 

@@ -78,6 +78,41 @@ def test_bundled_scenario2_problems_are_valid_and_listed() -> None:
         assert load_map_dict(name)["name"] == name
 
 
+@pytest.mark.parametrize("src", SCENARIO2_SOURCES)
+def test_bundled_scenario2_legs_follow_the_next_goal_rule(src: str) -> None:
+    """The rule of the module doc, checked on the files (the generator itself is slow, and
+    its check of the route against the cable, made before the robot turns, is covered by
+    the reproduction test below)."""
+    from shapely.geometry import LineString
+    from shapely.geometry import Point as P
+
+    from tcfpp_core.homotopy import compute_reference_path
+    from tcfpp_core.learning.guide import guide_path
+    from tcfpp_core.sim.evaluate import evaluate_path
+
+    p = load_problem(f"{src}-s2")
+    r = p.robot.radius
+    goal = P(p.goal.xy)
+    assert p.cable.nodes is not None
+    cable = LineString(p.cable.nodes)
+    assert min(p.goal.x, p.goal.y, p.map.width - p.goal.x, p.map.height - p.goal.y) >= r + 0.5
+    assert all(s.distance(goal) >= r + 0.1 for s in p.map.shapes)
+    assert cable.distance(goal) >= r + 2.0
+    ref = compute_reference_path(p)
+    assert ref.feasible and ref.reference_path is not None and ref.h_signature is not None
+    route = LineString(ref.reference_path)
+    # the robot faces the route: heading within one turn step of the point 1 m along it
+    ahead = route.interpolate(1.0)
+    bearing = math.atan2(ahead.y - p.start.y, ahead.x - p.start.x)
+    assert abs(math.remainder(bearing - p.start.theta, 2 * math.pi)) <= 0.1 + 0.05
+    # tracking the training guide in the simulator reaches the goal (the cable's length
+    # does not stop the robot)
+    guide = guide_path(p, ref.h_signature, ref.reference_path)
+    assert evaluate_path(p, guide).metrics.reached_goal
+
+
+@pytest.mark.slow
 def test_generator_reproduces_the_bundled_files() -> None:
-    # Depends on the reference-path code too: after changing it, regenerate the files.
+    # Depends on the reference-path, guide and simulator code too: after changing any of
+    # them, regenerate the files. About 3 minutes, so it is in the slow set.
     assert main(["--check"]) == 0, "stale: run python -m tcfpp_core.sim.scenario2"

@@ -16,8 +16,6 @@ __all__ = [
     "METHOD_TITLES",
     "PAPER_TABLE2",
     "PAPER_TABLE3",
-    "S2_TUNED",
-    "S2_TUNED_EXCLUDED",
     "VARIANTS",
     "RunSpec",
     "build_specs",
@@ -76,26 +74,9 @@ PAPER_TABLE3: dict[float, tuple[str, float, float, float]] = {
 }
 """Paper Table 3 (Scenario 2 Dots): p_cr -> (success, L_path, N_co, N_cr)."""
 
-VARIANTS = ("default", "pcr-0.0", "pcr-1.0", "no-ref", "s2-tuned")
+VARIANTS = ("default", "pcr-0.0", "pcr-1.0", "no-ref")
 """``default``: the paper's reward; ``pcr-X``: cable–robot penalty magnitude X (Table 3,
-the penalty is −X); ``no-ref``: no reference-path term g (§6.3.4 ablation);
-``s2-tuned``: our Scenario 2 training setting (:data:`S2_TUNED`), see ``docs/results.md``.
-"""
-
-S2_TUNED: dict[str, float] = {"r_goal": 400.0, "p_robot_obstacle": -20.0}
-"""Reward overrides of the ``s2-tuned`` variant. In our Scenario 2 problems every route
-starts with a turn in place and a drive back over the freshly laid cable (30–70 steps of
-p_cr); at γ = 0.9 the paper's reward makes a crash (−1) or turning on the spot the best
-local choice. §4.3 lets r_goal depend on the map ("up to 50 cable–obstacle contacts can be
-covered by the reward"); 400 covers our legs' contacts, and −20 makes a crash cost more
-than the contacts it would avoid. The variant also trains with :data:`S2_TUNED_EXCLUDED`."""
-
-S2_TUNED_EXCLUDED = 5
-"""Nodes at the robot end that the ``s2-tuned`` training environment leaves out of Eq. 9
-(``SimParams.cr_excluded_nodes``; the paper's 1 is the attachment point). With our 0.2 m
-links, nodes 1–4 lie within one robot diameter of cable of the attachment, and they enter
-the disc whenever the robot turns on the spot; the paper's unit link (one robot diameter)
-never does. Tracking for the metrics keeps Eq. 9 as written, for every method."""
+the penalty is −X); ``no-ref``: no reference-path term g (§6.3.4 ablation)."""
 
 
 @dataclass(frozen=True)
@@ -133,14 +114,7 @@ class RunSpec:
         """``RewardParams`` overrides of the variant (empty for the paper's reward)."""
         if self.p_cr is not None:
             return {"p_cable_robot": self.p_cr}
-        if self.variant == "s2-tuned":
-            return dict(S2_TUNED)
         return {}
-
-    @property
-    def cr_excluded_nodes(self) -> int | None:
-        """The training environment's ``SimParams.cr_excluded_nodes``, if not the default."""
-        return S2_TUNED_EXCLUDED if self.variant == "s2-tuned" else None
 
     @property
     def use_reference(self) -> bool:

@@ -72,13 +72,10 @@ the goal lies under the robot's disc. The simulator's default (0.25 m) is close 
 keeps the simulator's default; the planned path ends on the goal itself."""
 
 
-def _env_sim(spec: RunSpec) -> Any:
+def _env_sim() -> Any:
     from tcfpp_core.sim.params import SimParams
 
-    sim = SimParams(goal_tolerance=EXPERIMENT_GOAL_TOLERANCE)
-    if spec.cr_excluded_nodes is not None:
-        sim = replace(sim, cr_excluded_nodes=spec.cr_excluded_nodes)
-    return sim
+    return SimParams(goal_tolerance=EXPERIMENT_GOAL_TOLERANCE)
 
 
 def _reward_for(spec: RunSpec) -> Any:
@@ -121,7 +118,7 @@ def run_spec(spec: RunSpec, out_dir: Path, policy_dir: Path) -> tuple[list[dict[
         record["reference_path"] = [list(p) for p in ref_path]
         record["reference_h_signature"] = list(ref.h_signature or ())
         reward = _reward_for(spec)
-        sim = _env_sim(spec)
+        sim = _env_sim()
         params = DQNParams(total_timesteps=spec.timesteps)
         t0 = time.monotonic()
         outcome = train_policy(

@@ -10,8 +10,8 @@ beyond the robot radius where there is room and runs down the middle of narrower
 
 The class, hence the cable the path leaves and its feasibility, stays the one Algorithm 2
 chose; only the drawing changes. On the 20 experiment problems, a plain heading controller
-on the paper's three actions reaches the goal along the guide on 19 and along the shortest
-path on 1 (``benchmarks/guide_tracking.py``, ``docs/learning.md``).
+on the paper's three actions reaches the goal along the guide on 20 and along the shortest
+path on 4 (``benchmarks/guide_tracking.py``, ``docs/learning.md``).
 """
 
 from __future__ import annotations

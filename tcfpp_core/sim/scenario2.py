@@ -2,31 +2,42 @@
 
 For each bundled Scenario 1 map (``dots-1..5``, ``complex-1..5``):
 
-1. run a Scenario 1 simulation: the robot tracks the map's reference path
-   (:func:`~tcfpp_core.homotopy.reference.compute_reference_path`) with pure pursuit,
-   unreeling the cable (:func:`~tcfpp_core.sim.evaluate.evaluate_path`);
+1. run a Scenario 1 simulation: the robot tracks, with pure pursuit and unreeling the
+   cable (:func:`~tcfpp_core.sim.evaluate.evaluate_path`), the training guide of the
+   map's reference class (:func:`~tcfpp_core.learning.guide.guide_path`: Algorithm 2's
+   class drawn with 0.5 m to spare, the path a TCFPP run trains along);
 2. record the final robot pose and cable;
 3. make them the initial state of a Scenario 2 problem (``cable.nodes``);
-4. assign the next goal: the free point of a 0.25 m grid farthest from the robot (a long
-   transfer through the workspace of the cable it laid, like the paper's Scenario 2 paths
-   of 11–19 m), at least ``r + 0.1`` m from every obstacle and ``r + 2`` m from the
-   cable, whose reference path is feasible for the deployed cable.
+4. assign the next goal (the paper gives no rule; ours): the point of a 0.25 m grid
+   farthest from the robot that
 
-   (A first version took the point nearest the Scenario 1 start, a return trip. Its
-   reference path retraces the laid cable and tracking it gives about 500 cable–robot
-   contacts per minute; the paper's Scenario 2 cases show 17–63, so we chose the rule
-   above, which is closer to the paper's setting.)
+   * is at least ``r + 0.1`` m from every obstacle, ``r + 0.5`` m from the walls and
+     ``r + 2`` m from the laid cable, and at least 2 m from the robot;
+   * has a feasible reference path for the deployed cable;
+   * is not a trip back along the cable: at most 0.5 m of that reference path runs
+     within ``r + 0.2`` m of the laid cable, leaving out the cable's last metre (the
+     route starts at the cable's end);
+5. turn the robot on the spot, with the paper's turn action, to face the point 1 m along
+   that reference path; the cable follows as in any simulated step (settled as below);
+6. keep the goal only if tracking the leg's training guide from there reaches it: the
+   cable is not taut, so its full length can stop the robot short of a goal whose taut
+   cable fits (Algorithm 2's test).
+
+Why these choices (``docs/simulation.md`` §8 has the history and the figures): routes
+that start back along the laid cable, or a start facing the wall the Scenario 1 run
+ended at, make a crash the best policy under the paper's reward and γ = 0.9 (the first
+stretch is all turn and cable–robot penalties, the goal is far beyond a 10-step
+horizon), and no DQN run reached the goal on such problems.
 
 The cable must not cross an obstacle's interior (:func:`~tcfpp_core.problem.problem_from_dict`
 rejects it; the position-based model lets a dragged cable cut corners). A crossing cable
-is *settled* first (:func:`settle_cable`): nodes inside an obstacle move to the nearest
-point 1 mm outside it, and a segment still crossing one is rerouted along the obstacle's
-boundary offset by 1 mm, the shorter way round. With the bundled maps no settling was
-needed when the files were generated; it stays as a guard.
+is *settled* (:func:`settle_cable`): nodes inside an obstacle move to the nearest point
+1 mm outside it, and a segment still crossing one is rerouted along the obstacle's
+boundary offset by 1 mm, the shorter way round.
 
 Files: ``tcfpp_core/maps/data/scenario2/<map>-s2.json``. Regenerate with
-``python -m tcfpp_core.sim.scenario2`` (``--check`` compares instead of writing). This
-module writes files but prints nothing unless run as a script.
+``python -m tcfpp_core.sim.scenario2`` (about 3 minutes; ``--check`` compares instead of
+writing). This module writes files but prints nothing unless run as a script.
 """
 
 from __future__ import annotations
@@ -65,9 +76,14 @@ SCENARIO2_SOURCES: tuple[str, ...] = tuple(
 _DATA = Path(__file__).resolve().parent.parent / "maps" / "data" / "scenario2"
 _GRID = 0.25  # candidate goal grid [m]
 _OBSTACLE_CLEARANCE = 0.1  # goal clearance beyond the robot radius [m]
+_WALL_CLEARANCE = 0.5  # goal clearance from the map's walls beyond the robot radius [m]
 _CABLE_CLEARANCE = 2.0  # goal distance from the laid cable beyond the robot radius [m]
 _MIN_TRAVEL = 2.0  # the next goal is at least this far from the robot [m]
-_MAX_CANDIDATES = 40
+_OVER_CABLE_WIDTH = 0.2  # the route is "over the cable" within r + this of it [m]
+_MAX_OVER_CABLE = 0.5  # most route length over the laid cable [m]
+_ATTACHED = 1.0  # cable length at the robot left out of that (one robot diameter) [m]
+_FACE_AHEAD = 1.0  # the robot turns to face the point this far along the route [m]
+_MAX_CANDIDATES = 4000
 _SETTLE_MARGIN = 1e-3  # [m]
 _DECIMALS = 6
 
@@ -139,6 +155,45 @@ def _reference(problem: Problem) -> Polyline | None:
     return result.reference_path if result.feasible else None
 
 
+def _scenario1_path(problem: Problem) -> Polyline | None:
+    """The path the Scenario 1 run tracks: the training guide of the reference class."""
+    from tcfpp_core.homotopy.reference import compute_reference_path
+    from tcfpp_core.learning.guide import guide_path
+
+    result = compute_reference_path(problem)
+    if not result.feasible or result.reference_path is None:
+        return None
+    return guide_path(problem, result.h_signature or (), result.reference_path)
+
+
+def _route_over_cable(route: Polyline, cable: Polyline, width: float) -> float:
+    """Length [m] of ``route`` that runs within ``width`` of ``cable``, leaving out the
+    cable's last :data:`_ATTACHED` m (the route starts at the cable's end, so it is always
+    near that part)."""
+    line = LineString(cable)
+    laid = substring(line, 0.0, max(line.length - _ATTACHED, 0.0))
+    return float(LineString(route).intersection(laid.buffer(width)).length)
+
+
+def _face_route(problem: Problem, route: Polyline) -> tuple[tuple[float, float, float], Polyline]:
+    """Pose and cable after the robot turns on the spot, with the paper's turn action
+    (ω = ±2 rad/s), to face the point :data:`_FACE_AHEAD` m along ``route``."""
+    from tcfpp_core.sim.simulator import TetheredSim
+
+    sim = TetheredSim(problem)
+    line = LineString(route)
+    target = line.interpolate(min(_FACE_AHEAD, line.length))
+    step = 2.0 * sim.params.dt  # one turn step [rad]
+    for _ in range(math.ceil(math.pi / step) + 1):
+        x, y, th = (float(v) for v in sim.pose)
+        err = math.remainder(math.atan2(target.y - y, target.x - x) - th, 2 * math.pi)
+        if abs(err) <= step / 2:
+            break
+        sim.step(0.0, math.copysign(2.0, err))
+    x, y, th = (float(v) for v in sim.pose)
+    return (x, y, th), sim.cable
+
+
 def _round(v: float) -> float:
     return round(v, _DECIMALS) + 0.0  # + 0.0 turns -0.0 into 0.0
 
@@ -149,10 +204,11 @@ def _candidates(problem: Problem, cable: Polyline) -> list[Point]:
     line = LineString(cable)
     robot = problem.start.xy
     out: list[tuple[float, Point]] = []
-    nx, ny = math.floor((w - 2 * r) / _GRID), math.floor((h - 2 * r) / _GRID)
+    lo = r + _WALL_CLEARANCE
+    nx, ny = math.floor((w - 2 * lo) / _GRID), math.floor((h - 2 * lo) / _GRID)
     for i in range(nx + 1):
         for j in range(ny + 1):
-            p = (_round(r + i * _GRID), _round(r + j * _GRID))
+            p = (_round(lo + i * _GRID), _round(lo + j * _GRID))
             if math.dist(p, robot) < _MIN_TRAVEL:
                 continue
             sp = ShapelyPoint(p)
@@ -176,10 +232,10 @@ def build_scenario2(name: str) -> dict[str, Any]:
     from tcfpp_core.maps import load_problem
 
     p1 = load_problem(name)
-    ref = _reference(p1)
-    if ref is None:
+    s1_path = _scenario1_path(p1)
+    if s1_path is None:
         raise InvalidProblem(f"{name} has no feasible reference path", "name")
-    ev = evaluate_path(p1, ref)
+    ev = evaluate_path(p1, s1_path)
     if not ev.metrics.reached_goal:
         raise InvalidProblem(f"the Scenario 1 tracking of {name} did not reach its goal", "name")
     x, y, th = ev.metrics.final_pose
@@ -194,14 +250,29 @@ def build_scenario2(name: str) -> dict[str, Any]:
         data = {**base, "goal": {"x": gx, "y": gy}}
         data["description"] = (
             f"Scenario 2 from {name}: start pose and deployed cable are the final state of a "
-            f"Scenario 1 pure-pursuit tracking of {name}'s reference path; the next goal "
+            f"Scenario 1 pure-pursuit tracking of the training guide of {name}'s reference "
+            f"class, then a turn on the spot to face the next goal's route; the next goal "
             f"({gx:g}, {gy:g}) is the admissible free point farthest from the robot that "
-            "keeps clear of the obstacles and the cable."
+            "keeps clear of the obstacles, the walls and the cable, whose reference path "
+            "does not run back along the cable, and which tracking reaches."
         )
         try:
             prob = problem_from_dict(data)
-            if _reference(prob) is None:
-                continue
+            route = _reference(prob)
+        except TcfppError:
+            continue
+        width = prob.robot.radius + _OVER_CABLE_WIDTH
+        if route is None or _route_over_cable(route, cable, width) > _MAX_OVER_CABLE:
+            continue
+        (fx, fy, fth), turned = _face_route(prob, route)
+        faced = settle_cable(prob.map, turned)
+        data["start"] = {"x": _round(fx), "y": _round(fy), "theta": _round(fth)}
+        data["cable"] = {**base["cable"], "nodes": [[_round(a), _round(b)] for a, b in faced]}
+        try:
+            leg = problem_from_dict(data)
+            guide = _scenario1_path(leg)
+            if guide is None or not evaluate_path(leg, guide).metrics.reached_goal:
+                continue  # the cable's full length stops the robot short of the goal
         except TcfppError:
             continue
         order = ["name", "description", "map", "robot", "start", "goal", "cable"]
