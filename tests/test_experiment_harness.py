@@ -104,13 +104,27 @@ def test_group_means_by_hand() -> None:
 
 def test_targets_by_hand() -> None:
     lines = check_targets(_synthetic())
-    assert lines[0].startswith("PASS: Scenario 1 (Dots)")  # 2.0 < 6
+    assert lines[0].startswith("PASS: Scenario 1 (Dots)")  # 2.0 < 6, on dots-2
+    assert "on the 1 cases" in lines[0]
     assert lines[1].startswith("N/A")
     # 11 / 9 = 1.222: within +30 %.
     # Only dots-2 reached the goal: 11 / 8 = 1.375, beyond +30 %.
     assert any(line.startswith("FAIL: TCFPP path +37.5%") for line in lines)
     assert any(line.startswith("PASS: no N_cr") for line in lines)
     assert any(line.startswith("FAIL: goal reached in 1/2") for line in lines)
+
+
+def test_contact_target_compares_the_same_cases() -> None:
+    # TCFPP fails the only case with contacts: Dijkstra's group mean (3.0) would make
+    # TCFPP's 0.0 look better, but on the case it reached both have none.
+    rows = []
+    for i, (d_co, reached) in enumerate(((6.0, "False"), (0.0, "True"))):
+        k = f"dots-{i + 1}-s2.default.t1.s0"
+        rows.append(_row(k, "s2-dots", "dijkstra", 10.0, d_co, 0.0))
+        rows.append(_row(k, "s2-dots", "tcfpp", 10.0, 0.0, 0.0, planned_reached_goal=reached))
+    lines = check_targets([{k: str(v) for k, v in r.items()} for r in rows])
+    s2 = next(line for line in lines if "Scenario 2 (Dots)" in line)
+    assert s2.startswith("FAIL") and "0.00 < Dijkstra N_co 0.00" in s2 and "a tie" in s2
 
 
 def test_table_shows_the_paper_beside_ours() -> None:

@@ -123,23 +123,35 @@ def table3_markdown(rows: Sequence[dict[str, str]], group: str = "s2-dots") -> s
 
 def check_targets(rows: Sequence[dict[str, str]], variant: str = "default") -> list[str]:
     """The issue's four targets, each as a line ``PASS|FAIL|N/A: ...``."""
-    means = group_means(rows, variant)
     out = []
-    for group in GROUPS:
-        t, d = means[group]["tcfpp"], means[group]["dijkstra"]
-        if t["N_co"] is None or d["N_co"] is None:
-            out.append(f"N/A: {GROUP_TITLES[group]}: TCFPP N_co < Dijkstra N_co (no runs)")
-            continue
-        verdict = "PASS" if t["N_co"] < d["N_co"] else "FAIL"
-        tie = " (a tie: neither has any contact)" if t["N_co"] == d["N_co"] == 0 else ""
-        out.append(
-            f"{verdict}: {GROUP_TITLES[group]}: TCFPP N_co {t['N_co']:.2f} < "
-            f"Dijkstra N_co {d['N_co']:.2f}{tie}"
-        )
-    ratios = []
     by_key: dict[str, dict[str, dict[str, str]]] = {}
     for row in _ok(rows, variant):
         by_key.setdefault(row.get("key", ""), {})[row.get("method", "")] = row
+    for group in GROUPS:
+        # Paired: both methods on the cases where the TCFPP policy reached the goal. A
+        # Dijkstra mean over every case would credit TCFPP with the contacts of cases it
+        # failed (on our Scenario 2 Dots, one failed case holds all of Dijkstra's contacts).
+        pairs = [
+            (_f(m["tcfpp"], "N_co"), _f(m["dijkstra"], "N_co"))
+            for m in by_key.values()
+            if "tcfpp" in m
+            and "dijkstra" in m
+            and m["tcfpp"].get("group") == group
+            and _truthy(m["tcfpp"].get("planned_reached_goal"))
+        ]
+        both = [(a, b) for a, b in pairs if a is not None and b is not None]
+        if not both:
+            out.append(f"N/A: {GROUP_TITLES[group]}: TCFPP N_co < Dijkstra N_co (no runs)")
+            continue
+        t_co = sum(a for a, _ in both) / len(both)
+        d_co = sum(b for _, b in both) / len(both)
+        verdict = "PASS" if t_co < d_co else "FAIL"
+        tie = " (a tie: neither has any contact)" if t_co == d_co == 0 else ""
+        out.append(
+            f"{verdict}: {GROUP_TITLES[group]}: TCFPP N_co {t_co:.2f} < "
+            f"Dijkstra N_co {d_co:.2f} on the {len(both)} cases that reached the goal{tie}"
+        )
+    ratios = []
     for methods in by_key.values():
         t_row, d_row = methods.get("tcfpp"), methods.get("dijkstra")
         if not t_row or not d_row or not _truthy(t_row.get("planned_reached_goal")):

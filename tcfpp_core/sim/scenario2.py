@@ -155,8 +155,9 @@ def _reference(problem: Problem) -> Polyline | None:
     return result.reference_path if result.feasible else None
 
 
-def _scenario1_path(problem: Problem) -> Polyline | None:
-    """The path the Scenario 1 run tracks: the training guide of the reference class."""
+def _guide(problem: Problem) -> Polyline | None:
+    """The training guide of the problem's reference class (what a TCFPP run trains along
+    and what the generator tracks), or ``None`` if no class is feasible."""
     from tcfpp_core.homotopy.reference import compute_reference_path
     from tcfpp_core.learning.guide import guide_path
 
@@ -178,18 +179,20 @@ def _route_over_cable(route: Polyline, cable: Polyline, width: float) -> float:
 def _face_route(problem: Problem, route: Polyline) -> tuple[tuple[float, float, float], Polyline]:
     """Pose and cable after the robot turns on the spot, with the paper's turn action
     (ω = ±2 rad/s), to face the point :data:`_FACE_AHEAD` m along ``route``."""
+    from tcfpp_core.sim.robot import ACTIONS
     from tcfpp_core.sim.simulator import TetheredSim
 
     sim = TetheredSim(problem)
     line = LineString(route)
     target = line.interpolate(min(_FACE_AHEAD, line.length))
-    step = 2.0 * sim.params.dt  # one turn step [rad]
+    turn_rate = ACTIONS[2][1]  # the "turn left" action's ω [rad/s]
+    step = turn_rate * sim.params.dt  # one turn step [rad]
     for _ in range(math.ceil(math.pi / step) + 1):
         x, y, th = (float(v) for v in sim.pose)
         err = math.remainder(math.atan2(target.y - y, target.x - x) - th, 2 * math.pi)
         if abs(err) <= step / 2:
             break
-        sim.step(0.0, math.copysign(2.0, err))
+        sim.step(0.0, math.copysign(turn_rate, err))
     x, y, th = (float(v) for v in sim.pose)
     return (x, y, th), sim.cable
 
@@ -232,7 +235,7 @@ def build_scenario2(name: str) -> dict[str, Any]:
     from tcfpp_core.maps import load_problem
 
     p1 = load_problem(name)
-    s1_path = _scenario1_path(p1)
+    s1_path = _guide(p1)
     if s1_path is None:
         raise InvalidProblem(f"{name} has no feasible reference path", "name")
     ev = evaluate_path(p1, s1_path)
@@ -270,7 +273,7 @@ def build_scenario2(name: str) -> dict[str, Any]:
         data["cable"] = {**base["cable"], "nodes": [[_round(a), _round(b)] for a, b in faced]}
         try:
             leg = problem_from_dict(data)
-            guide = _scenario1_path(leg)
+            guide = _guide(leg)
             if guide is None or not evaluate_path(leg, guide).metrics.reached_goal:
                 continue  # the cable's full length stops the robot short of the goal
         except TcfppError:
