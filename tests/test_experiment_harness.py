@@ -105,7 +105,7 @@ def test_group_means_by_hand() -> None:
 def test_targets_by_hand() -> None:
     lines = check_targets(_synthetic())
     assert lines[0].startswith("PASS: Scenario 1 (Dots)")  # 2.0 < 6, on dots-2
-    assert "on the 1 cases" in lines[0]
+    assert "on the 1 case that" in lines[0]
     assert lines[1].startswith("N/A")
     # 11 / 9 = 1.222: within +30 %.
     # Only dots-2 reached the goal: 11 / 8 = 1.375, beyond +30 %.

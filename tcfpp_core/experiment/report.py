@@ -149,7 +149,8 @@ def check_targets(rows: Sequence[dict[str, str]], variant: str = "default") -> l
         tie = " (a tie: neither has any contact)" if t_co == d_co == 0 else ""
         out.append(
             f"{verdict}: {GROUP_TITLES[group]}: TCFPP N_co {t_co:.2f} < "
-            f"Dijkstra N_co {d_co:.2f} on the {len(both)} cases that reached the goal{tie}"
+            f"Dijkstra N_co {d_co:.2f} on the {len(both)} "
+            f"case{'s' if len(both) != 1 else ''} that reached the goal{tie}"
         )
     ratios = []
     for methods in by_key.values():
