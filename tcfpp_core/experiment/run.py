@@ -72,12 +72,6 @@ the goal lies under the robot's disc. The simulator's default (0.25 m) is close 
 keeps the simulator's default; the planned path ends on the goal itself."""
 
 
-def _env_sim() -> Any:
-    from tcfpp_core.sim.params import SimParams
-
-    return SimParams(goal_tolerance=EXPERIMENT_GOAL_TOLERANCE)
-
-
 def _reward_for(spec: RunSpec) -> Any:
     from tcfpp_core.env.reward import RewardParams
 
@@ -96,6 +90,7 @@ def run_spec(spec: RunSpec, out_dir: Path, policy_dir: Path) -> tuple[list[dict[
     from tcfpp_core.learning.rollout import plan_with_policy
     from tcfpp_core.learning.train import train_policy
     from tcfpp_core.maps import load_problem
+    from tcfpp_core.sim.params import SimParams
 
     base = {
         "key": spec.key,
@@ -118,7 +113,7 @@ def run_spec(spec: RunSpec, out_dir: Path, policy_dir: Path) -> tuple[list[dict[
         record["reference_path"] = [list(p) for p in ref_path]
         record["reference_h_signature"] = list(ref.h_signature or ())
         reward = _reward_for(spec)
-        sim = _env_sim()
+        sim = SimParams(goal_tolerance=EXPERIMENT_GOAL_TOLERANCE)
         params = DQNParams(total_timesteps=spec.timesteps)
         t0 = time.monotonic()
         outcome = train_policy(
