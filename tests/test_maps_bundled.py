@@ -7,13 +7,15 @@ import json
 import math
 from importlib import resources
 
+import numpy as np
 import pytest
 import shapely
 
 from tcfpp_core.exceptions import InvalidOption, TcfppError
 from tcfpp_core.maps import FAMILIES, MapInfo, list_maps, load_map_dict, load_problem
-from tcfpp_core.maps._build import build_all
+from tcfpp_core.maps._build import _start_heading, build_all
 from tcfpp_core.problem import Problem, problem_from_dict, problem_to_dict
+from tcfpp_core.sim.simulator import TetheredSim
 
 SCENARIO1 = [f"{fam}-{i}" for fam in FAMILIES for i in range(1, 6)]
 
@@ -90,6 +92,53 @@ def test_bundled_map_is_a_sensible_problem(name: str) -> None:
     # the base is near the start (the straight cable was checked by problem_from_dict)
     assert math.dist(p.cable.base, p.start.xy) <= 3.75
     assert 18.0 <= p.cable.length <= 27.0
+
+
+@pytest.mark.parametrize("name", SCENARIO1)
+def test_bundled_map_starts_with_the_cable_clear_of_the_robot(name: str) -> None:
+    # The straight initial cable base -> attachment point must not pass under the robot:
+    # otherwise Eq. 9 counts a contact for every method before any planning (dots-3 and
+    # complex-1 did, with the start facing the goal).
+    p = load_problem(name)
+    flags = TetheredSim(p).contacts()
+    assert not flags.cable_robot
+    centre = shapely.Point(p.start.xy)
+    att = (
+        p.start.x - p.robot.radius * math.cos(p.start.theta),
+        p.start.y - p.robot.radius * math.sin(p.start.theta),
+    )
+    assert shapely.LineString([p.cable.base, att]).distance(centre) >= p.robot.radius - 1e-6
+
+
+@pytest.mark.parametrize(
+    ("start", "goal", "base"),
+    [
+        ((1.0, 1.0), (8.5, 9.0), (2.5, 0.5)),  # dots-3: facing the goal puts the cable under
+        ((1.0, 5.3), (9.0, 8.5), (0.5, 6.5)),  # complex-1: likewise
+        ((1.0, 1.0), (9.0, 9.0), (0.5, 0.0)),  # base behind: the goal heading is kept
+        ((5.0, 5.0), (9.0, 5.0), (9.0, 5.2)),  # base straight ahead: turned by over 90 deg
+    ],
+)
+def test_start_heading_faces_the_goal_unless_the_cable_would_lie_under_the_robot(
+    start: tuple[float, float], goal: tuple[float, float], base: tuple[float, float]
+) -> None:
+    r = 0.5 / 1.5
+    theta = _start_heading(start, goal, base, r)
+    to_goal = math.atan2(goal[1] - start[1], goal[0] - start[0])
+    c, b = np.asarray(start), np.asarray(base)
+    h = np.array([math.cos(theta), math.sin(theta)])
+    clear = float((c - b) @ h)
+    h_goal = np.array([math.cos(to_goal), math.sin(to_goal)])
+    if float((c - b) @ h_goal) >= r:
+        assert theta == pytest.approx(to_goal)
+    else:
+        # the nearest admissible heading, just inside the limit
+        assert r < clear < r + 0.05 * math.dist(start, base)
+        off = abs(math.remainder(theta - to_goal, math.tau))
+        for other in np.linspace(-math.pi, math.pi, 721):
+            hh = np.array([math.cos(other), math.sin(other)])
+            if float((c - b) @ hh) >= r:
+                assert abs(math.remainder(other - to_goal, math.tau)) >= off - 0.051
 
 
 def test_complex_family_has_triangles_pentagons_and_non_convex_polygons() -> None:

@@ -133,6 +133,41 @@ def _scaled_obstacle(ob: Obs) -> Obs:
     }
 
 
+_HEADING_MARGIN = 0.05
+"""How far [rad] inside the limit of :func:`_start_heading` a clamped heading is put."""
+
+
+def _start_heading(
+    start: tuple[float, float],
+    goal: tuple[float, float],
+    base: tuple[float, float],
+    radius: float,
+) -> float:
+    """The start heading θ [rad]: towards the goal, turned if needed to keep the cable clear.
+
+    The initial cable of a Scenario 1 problem is the straight segment from the base to the
+    attachment point on the robot's rear, ``c − r (cos θ, sin θ)``. That segment stays
+    outside the robot disc iff it leaves the rim outwards, ``(c − base)·(cos θ, sin θ) ≥ r``,
+    i.e. iff θ lies within ``arccos(r / |c − base|)`` of the direction away from the base.
+    Facing the goal can break that when the base lies ahead of the robot (``dots-3``,
+    ``complex-1``): the cable then starts under the robot, and Eq. 9 counts a cable–robot
+    contact for every method before any planning. Such a heading is turned to the nearest
+    admissible one, :data:`_HEADING_MARGIN` inside the limit. All in one frame (layout
+    units here; the test is scale-free).
+    """
+    theta = math.atan2(goal[1] - start[1], goal[0] - start[0])
+    dx, dy = start[0] - base[0], start[1] - base[1]
+    dist = math.hypot(dx, dy)
+    if dist <= radius:
+        return theta
+    away = math.atan2(dy, dx)
+    limit = math.acos(radius / dist)
+    off = math.remainder(theta - away, math.tau)
+    if abs(off) <= limit:
+        return theta
+    return math.remainder(away + math.copysign(limit - _HEADING_MARGIN, off), math.tau)
+
+
 def _problem(
     name: str,
     description: str,
@@ -142,8 +177,12 @@ def _problem(
     base: tuple[float, float],
     cable_length: float,
 ) -> dict[str, Any]:
-    """A problem dict from a layout in layout units (scaled by :data:`_SCALE` here)."""
-    theta = math.atan2(goal[1] - start[1], goal[0] - start[0])
+    """A problem dict from a layout in layout units (scaled by :data:`_SCALE` here).
+
+    The start heading is :func:`_start_heading`: towards the goal, unless that would lay
+    the initial cable under the robot.
+    """
+    theta = _start_heading(start, goal, base, _RADIUS / _SCALE)
     sx, sy = (_r(v * _SCALE) for v in start)
     gx, gy = (_r(v * _SCALE) for v in goal)
     return {
