@@ -82,6 +82,7 @@ def _report(args: argparse.Namespace) -> dict[str, object]:
     from tcfpp_core.experiment.report import (
         check_targets,
         plot_fig6,
+        runs_markdown,
         table2_markdown,
         table3_markdown,
     )
@@ -92,6 +93,7 @@ def _report(args: argparse.Namespace) -> dict[str, object]:
     (out / "table2.md").write_text(table + "\n", encoding="utf-8")
     targets = check_targets(rows)
     (out / "targets.txt").write_text("\n".join(targets) + "\n", encoding="utf-8")
+    (out / "runs.md").write_text(runs_markdown(rows) + "\n", encoding="utf-8")
     if any(r.get("variant", "").startswith("pcr-") for r in rows):
         (out / "table3.md").write_text(table3_markdown(rows) + "\n", encoding="utf-8")
     figs = plot_fig6(rows, out, Path(args.img))
@@ -111,7 +113,12 @@ def _report(args: argparse.Namespace) -> dict[str, object]:
         )
         if variant != "no-ref":
             figs += plot_fig6(rows, out, Path(args.img), variant=variant)
-    return {"table2": str(out / "table2.md"), "targets": targets, "figures": [str(f) for f in figs]}
+    return {
+        "table2": str(out / "table2.md"),
+        "runs": str(out / "runs.md"),
+        "targets": targets,
+        "figures": [str(f) for f in figs],
+    }
 
 
 def run(args: argparse.Namespace) -> int:

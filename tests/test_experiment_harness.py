@@ -15,7 +15,12 @@ from tcfpp_core.experiment.harness import (
     read_rows,
     run_experiment,
 )
-from tcfpp_core.experiment.report import check_targets, group_means, table2_markdown
+from tcfpp_core.experiment.report import (
+    check_targets,
+    group_means,
+    runs_markdown,
+    table2_markdown,
+)
 
 
 def test_twenty_cases_in_four_groups() -> None:
@@ -125,6 +130,54 @@ def test_contact_target_compares_the_same_cases() -> None:
     lines = check_targets([{k: str(v) for k, v in r.items()} for r in rows])
     s2 = next(line for line in lines if "Scenario 2 (Dots)" in line)
     assert s2.startswith("FAIL") and "0.00 < Dijkstra N_co 0.00" in s2 and "a tie" in s2
+
+
+def test_goal_target_counts_each_seed() -> None:
+    rows = []
+    for seed, reached in ((0, "False"), (0, "True"), (1, "True"), (1, "True")):
+        k = f"dots-{len(rows) + 1}.default.t1.s{seed}"
+        rows.append(
+            _row(k, "s1-dots", "tcfpp", 10.0, 0.0, 0.0, seed=seed, planned_reached_goal=reached)
+        )
+    lines = check_targets([{k: str(v) for k, v in r.items()} for r in rows])
+    goal = next(line for line in lines if "goal reached in" in line)
+    assert goal.startswith("FAIL: goal reached in 3/4 TCFPP runs (75%")
+    assert goal.endswith("seed 0: 1/2, seed 1: 2/2)")
+
+
+def test_every_run_table_has_one_line_per_case_and_seed_in_group_order() -> None:
+    rows = _synthetic()
+    # a second seed of dots-1, and a Two bars case listed first in the CSV
+    extra = [
+        _row("two-bars-1.default.t1.s0", "s1-two-bars", "tcfpp", 12.0, 0.0, 0.0),
+        _row("dots-1.default.t1.s1", "s1-dots", "dijkstra", 10.0, 6.0, 0.0, seed=1),
+        _row(
+            "dots-1.default.t1.s1",
+            "s1-dots",
+            "tcfpp",
+            10.5,
+            0.5,
+            0.0,
+            seed=1,
+            planned_reached_goal="True",
+            train_goal_rate=0.25,
+        ),
+    ]
+    rows = [{k: str(v) for k, v in r.items()} for r in extra[:1]] + rows
+    rows += [{k: str(v) for k, v in r.items()} for r in extra[1:]]
+    lines = runs_markdown(rows).splitlines()
+    body = [line.split(" | ") for line in lines[2:]]
+    assert [(c[0].lstrip("| "), c[1]) for c in body] == [
+        ("dots-1", "0"),
+        ("dots-1", "1"),
+        ("dots-2", "0"),
+        ("two-bars-1", "0"),
+    ]
+    d1s1 = body[1]
+    assert d1s1[2] == "yes" and d1s1[4] == "10.00 / 6.00 / 0.00"
+    assert d1s1[5] == "–"  # no Voronoi row for that run
+    assert d1s1[6] == "10.50 / 0.50 / 0.00" and d1s1[7] == "0.25"
+    assert body[0][2] == "no" and body[3][4] == "–"
 
 
 def test_table_shows_the_paper_beside_ours() -> None:

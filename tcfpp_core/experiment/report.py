@@ -25,6 +25,7 @@ __all__ = [
     "check_targets",
     "group_means",
     "plot_fig6",
+    "runs_markdown",
     "table2_markdown",
     "table3_markdown",
 ]
@@ -190,11 +191,73 @@ def check_targets(rows: Sequence[dict[str, str]], variant: str = "default") -> l
     if tc:
         reached = sum(_truthy(r.get("planned_reached_goal")) for r in tc)
         frac = reached / len(tc)
+        seeds = sorted({r.get("seed", "") for r in tc}, key=lambda s: (len(s), s))
+        per_seed = ""
+        if len(seeds) > 1:
+            counts = []
+            for seed in seeds:
+                sel = [r for r in tc if r.get("seed", "") == seed]
+                hit = sum(_truthy(r.get("planned_reached_goal")) for r in sel)
+                counts.append(f"seed {seed}: {hit}/{len(sel)}")
+            per_seed = "; " + ", ".join(counts)
         out.append(
             f"{'PASS' if frac >= 0.9 else 'FAIL'}: goal reached in {reached}/{len(tc)} "
-            f"TCFPP runs ({100 * frac:.0f}%, target ≥ 90%)"
+            f"TCFPP runs ({100 * frac:.0f}%, target ≥ 90%{per_seed})"
         )
     return out
+
+
+def _triple(row: dict[str, str] | None) -> str:
+    if row is None:
+        return "–"
+    return " / ".join(_cell(_f(row, name)) for name in ("L_path", "N_co", "N_cr"))
+
+
+def runs_markdown(rows: Sequence[dict[str, str]], variant: str = "default") -> str:
+    """Every run of a variant, one line per case and seed, in the paper's group order.
+
+    Columns: whether the TCFPP policy reached the goal, the class the baselines were given
+    (and where it came from), ``L_path / N_co / N_cr`` of each method, and the training's
+    goal rate over its last 100 episodes and speed.
+    """
+    by_key: dict[str, dict[str, dict[str, str]]] = {}
+    for row in _ok(rows, variant):
+        by_key.setdefault(row.get("key", ""), {})[row.get("method", "")] = row
+    order = {
+        name: (gi, ni) for gi, names in enumerate(GROUPS.values()) for ni, name in enumerate(names)
+    }
+
+    def sort_key(key: str) -> tuple[int, int, int, str]:
+        first = next(iter(by_key[key].values()))
+        g, n = order.get(first.get("map", ""), (len(order), 0))
+        seed = first.get("seed", "")
+        return g, n, int(seed) if seed.isdigit() else -1, key
+
+    lines = [
+        "| case | seed | TCFPP reached goal | class given to baselines | "
+        + " | ".join(f"{METHOD_TITLES[m]} L / N_co / N_cr" for m in METHODS)
+        + " | training goal rate | train steps/s |",
+        "|---" * (6 + len(METHODS)) + "|",
+    ]
+    for key in sorted(by_key, key=sort_key):
+        m = by_key[key]
+        t = m.get("tcfpp")
+        first = next(iter(m.values()))
+        base = m.get("dijkstra") or m.get("voronoi") or {}
+        cls = f"{base.get('signature_source', '')} {base.get('h_signature', '')}".strip()
+        rate = _f(t, "train_goal_rate") if t else None
+        speed = _f(t, "steps_per_s") if t else None
+        cells = [
+            first.get("map", ""),
+            first.get("seed", ""),
+            "yes" if t and _truthy(t.get("planned_reached_goal")) else "no" if t else "–",
+            cls or "–",
+            *(_triple(m.get(method)) for method in METHODS),
+            _cell(rate),
+            "–" if speed is None else f"{speed:.0f}",
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def plot_fig6(
