@@ -133,7 +133,7 @@ def test_contact_target_compares_the_same_cases() -> None:
 
 
 def test_goal_target_counts_each_seed() -> None:
-    rows = []
+    rows: list[dict[str, object]] = []
     for seed, reached in ((0, "False"), (0, "True"), (1, "True"), (1, "True")):
         k = f"dots-{len(rows) + 1}.default.t1.s{seed}"
         rows.append(
