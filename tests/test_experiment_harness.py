@@ -111,6 +111,7 @@ def test_targets_by_hand() -> None:
     lines = check_targets(_synthetic())
     assert lines[0].startswith("PASS: Scenario 1 (Dots)")  # 2.0 < 6, on dots-2
     assert "on the 1 case that" in lines[0]
+    assert lines[0].endswith("(fewer on 1, equal on 0, more on 0)")
     assert lines[1].startswith("N/A")
     # 11 / 9 = 1.222: within +30 %.
     # Only dots-2 reached the goal: 11 / 8 = 1.375, beyond +30 %.
@@ -129,7 +130,28 @@ def test_contact_target_compares_the_same_cases() -> None:
         rows.append(_row(k, "s2-dots", "tcfpp", 10.0, 0.0, 0.0, planned_reached_goal=reached))
     lines = check_targets([{k: str(v) for k, v in r.items()} for r in rows])
     s2 = next(line for line in lines if "Scenario 2 (Dots)" in line)
-    assert s2.startswith("FAIL") and "0.00 < Dijkstra N_co 0.00" in s2 and "a tie" in s2
+    assert s2.startswith("FAIL") and "0.00 < Dijkstra N_co 0.00" in s2
+    assert s2.endswith("(fewer on 0, equal on 1, more on 0: a tie, neither has any contact)")
+
+
+def test_contact_rates_equal_up_to_rounding_are_a_tie() -> None:
+    # the same 60 contact steps over 6 s, computed two ways, differ in the last bits
+    rows = [
+        _row("dots-3-s2.default.t1.s0", "s2-dots", "dijkstra", 12.7, 600.0, 0.0),
+        _row(
+            "dots-3-s2.default.t1.s0",
+            "s2-dots",
+            "tcfpp",
+            12.8,
+            599.9999999999999,
+            0.0,
+            planned_reached_goal="True",
+        ),
+    ]
+    lines = check_targets([{k: str(v) for k, v in r.items()} for r in rows])
+    s2 = next(line for line in lines if "Scenario 2 (Dots)" in line)
+    assert s2.startswith("FAIL")
+    assert s2.endswith("(fewer on 0, equal on 1, more on 0: a tie)")
 
 
 def test_goal_target_counts_each_seed() -> None:

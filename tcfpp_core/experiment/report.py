@@ -31,6 +31,10 @@ __all__ = [
 ]
 
 
+_RATE_TOL = 1e-6
+"""Contact rates [1/min] closer than this count as equal in the targets."""
+
+
 def _f(row: dict[str, str], name: str) -> float | None:
     v = row.get(name, "")
     try:
@@ -146,12 +150,20 @@ def check_targets(rows: Sequence[dict[str, str]], variant: str = "default") -> l
             continue
         t_co = sum(a for a, _ in both) / len(both)
         d_co = sum(b for _, b in both) / len(both)
-        verdict = "PASS" if t_co < d_co else "FAIL"
-        tie = " (a tie: neither has any contact)" if t_co == d_co == 0 else ""
+        # Rates are steps / time: the same step count can differ in the last bits (600 and
+        # 599.9999999999999 per minute), so "equal" allows a 1e-6 per-minute tolerance.
+        same = math.isclose(t_co, d_co, abs_tol=_RATE_TOL)
+        verdict = "PASS" if t_co < d_co and not same else "FAIL"
+        tie = ""
+        if same:
+            tie = ": a tie, neither has any contact" if d_co <= _RATE_TOL else ": a tie"
+        equal = sum(1 for a, b in both if math.isclose(a, b, abs_tol=_RATE_TOL))
+        fewer = sum(1 for a, b in both if a < b and not math.isclose(a, b, abs_tol=_RATE_TOL))
         out.append(
             f"{verdict}: {GROUP_TITLES[group]}: TCFPP N_co {t_co:.2f} < "
             f"Dijkstra N_co {d_co:.2f} on the {len(both)} "
-            f"case{'s' if len(both) != 1 else ''} that reached the goal{tie}"
+            f"case{'s' if len(both) != 1 else ''} that reached the goal (fewer on {fewer}, "
+            f"equal on {equal}, more on {len(both) - fewer - equal}{tie})"
         )
     ratios = []
     for methods in by_key.values():
