@@ -20,6 +20,7 @@ from tcfpp_core.experiment.report import (
     group_means,
     runs_markdown,
     table2_markdown,
+    table3_markdown,
 )
 
 
@@ -152,6 +153,21 @@ def test_contact_rates_equal_up_to_rounding_are_a_tie() -> None:
     s2 = next(line for line in lines if "Scenario 2 (Dots)" in line)
     assert s2.startswith("FAIL")
     assert s2.endswith("(fewer on 0, equal on 1, more on 0: a tie)")
+
+
+def test_table3_compares_the_seeds_the_penalty_variants_ran_with() -> None:
+    rows = []
+    for seed, variant, cr in ((0, "default", 2.0), (1, "default", 50.0), (0, "pcr-0.0", 4.0)):
+        k = f"dots-1-s2.{variant}.t1.s{seed}"
+        rows.append(
+            _row(k, "s2-dots", "tcfpp", 10.0, 0.0, cr, seed=seed, variant=variant)
+            | {"planned_reached_goal": "True"}
+        )
+    table = table3_markdown([{k: str(v) for k, v in r.items()} for r in rows])
+    half = next(line for line in table.splitlines() if line.startswith("| 0.5 |"))
+    zero = next(line for line in table.splitlines() if line.startswith("| 0 |"))
+    assert half.startswith("| 0.5 | 1/1 ") and "| 2.00 (" in half  # seed 1 left out
+    assert zero.startswith("| 0 | 1/1 ") and "| 4.00 (" in zero
 
 
 def test_goal_target_counts_each_seed() -> None:

@@ -110,13 +110,19 @@ def table2_markdown(rows: Sequence[dict[str, str]], variant: str = "default") ->
 
 
 def table3_markdown(rows: Sequence[dict[str, str]], group: str = "s2-dots") -> str:
-    """Table 3: TCFPP on one group for p_cr in {1.0, 0.5, 0.0} (ours, paper in brackets)."""
+    """Table 3: TCFPP on one group for p_cr in {1.0, 0.5, 0.0} (ours, paper in brackets).
+
+    The p_cr = 0.5 row is the default variant on the seeds that the other two rows were
+    run with, so that all three rows compare the same trainings' seeds.
+    """
     lines = [
         "| p_cr | success | L_path | N_co | N_cr |",
         "|---|---|---|---|---|",
     ]
+    seeds = {r.get("seed") for r in rows if r.get("variant", "").startswith("pcr-")}
+    same = [r for r in rows if r.get("seed") in seeds]
     for pcr, variant in ((1.0, "pcr-1.0"), (0.5, "default"), (0.0, "pcr-0.0")):
-        st = group_means(rows, variant)[group]["tcfpp"]
+        st = group_means(same, variant)[group]["tcfpp"]
         paper = PAPER_TABLE3[pcr]
         succ = f"{st.get('reached', 0)}/{st['n']}" if st["n"] else "–"
         lines.append(
