@@ -15,7 +15,7 @@ from tcfpp_core.exceptions import InvalidOption, TcfppError
 from tcfpp_core.maps import FAMILIES, MapInfo, list_maps, load_map_dict, load_problem
 from tcfpp_core.maps._build import _start_heading, build_all
 from tcfpp_core.problem import Problem, problem_from_dict, problem_to_dict
-from tcfpp_core.sim.simulator import TetheredSim
+from tcfpp_core.sim.simulator import TetheredSim, attach_point
 
 SCENARIO1 = [f"{fam}-{i}" for fam in FAMILIES for i in range(1, 6)]
 
@@ -103,10 +103,7 @@ def test_bundled_map_starts_with_the_cable_clear_of_the_robot(name: str) -> None
     flags = TetheredSim(p).contacts()
     assert not flags.cable_robot
     centre = shapely.Point(p.start.xy)
-    att = (
-        p.start.x - p.robot.radius * math.cos(p.start.theta),
-        p.start.y - p.robot.radius * math.sin(p.start.theta),
-    )
+    att = attach_point(p.start.x, p.start.y, p.start.theta, p.robot.radius)
     assert shapely.LineString([p.cable.base, att]).distance(centre) >= p.robot.radius - 1e-6
 
 

@@ -52,6 +52,14 @@ def _ok(rows: Sequence[dict[str, str]], variant: str) -> list[dict[str, str]]:
     return [r for r in rows if r.get("variant") == variant and not r.get("error")]
 
 
+def _by_key(rows: Sequence[dict[str, str]], variant: str) -> dict[str, dict[str, dict[str, str]]]:
+    """run key -> method -> row, over the finished rows of ``variant``."""
+    out: dict[str, dict[str, dict[str, str]]] = {}
+    for row in _ok(rows, variant):
+        out.setdefault(row.get("key", ""), {})[row.get("method", "")] = row
+    return out
+
+
 def group_means(
     rows: Sequence[dict[str, str]], variant: str = "default"
 ) -> dict[str, dict[str, dict[str, Any]]]:
@@ -135,9 +143,7 @@ def table3_markdown(rows: Sequence[dict[str, str]], group: str = "s2-dots") -> s
 def check_targets(rows: Sequence[dict[str, str]], variant: str = "default") -> list[str]:
     """The issue's four targets, each as a line ``PASS|FAIL|N/A: ...``."""
     out = []
-    by_key: dict[str, dict[str, dict[str, str]]] = {}
-    for row in _ok(rows, variant):
-        by_key.setdefault(row.get("key", ""), {})[row.get("method", "")] = row
+    by_key = _by_key(rows, variant)
     for group in GROUPS:
         # Paired: both methods on the cases where the TCFPP policy reached the goal. A
         # Dijkstra mean over every case would credit TCFPP with the contacts of cases it
@@ -163,8 +169,9 @@ def check_targets(rows: Sequence[dict[str, str]], variant: str = "default") -> l
         tie = ""
         if same:
             tie = ": a tie, neither has any contact" if d_co <= _RATE_TOL else ": a tie"
-        equal = sum(1 for a, b in both if math.isclose(a, b, abs_tol=_RATE_TOL))
-        fewer = sum(1 for a, b in both if a < b and not math.isclose(a, b, abs_tol=_RATE_TOL))
+        ties = [math.isclose(a, b, abs_tol=_RATE_TOL) for a, b in both]
+        equal = sum(ties)
+        fewer = sum(a < b and not tie for (a, b), tie in zip(both, ties, strict=True))
         out.append(
             f"{verdict}: {GROUP_TITLES[group]}: TCFPP N_co {t_co:.2f} < "
             f"Dijkstra N_co {d_co:.2f} on the {len(both)} "
@@ -238,9 +245,7 @@ def runs_markdown(rows: Sequence[dict[str, str]], variant: str = "default") -> s
     (and where it came from), ``L_path / N_co / N_cr`` of each method, and the training's
     goal rate over its last 100 episodes and speed.
     """
-    by_key: dict[str, dict[str, dict[str, str]]] = {}
-    for row in _ok(rows, variant):
-        by_key.setdefault(row.get("key", ""), {})[row.get("method", "")] = row
+    by_key = _by_key(rows, variant)
     order = {
         name: (gi, ni) for gi, names in enumerate(GROUPS.values()) for ni, name in enumerate(names)
     }
