@@ -156,6 +156,10 @@ class ProgressOut(_Out):
     mean_episode_reward: float | None = None
     goal_reached_rate: float | None = None
     eta_s: float | None = None
+    stage: str | None = Field(
+        default=None,
+        description="queued, reference, training, planning or done",
+    )
 
 
 class TrainingJobOut(_Out):

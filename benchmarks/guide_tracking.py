@@ -25,15 +25,14 @@ import numpy as np
 
 from tcfpp_core._types import Point
 from tcfpp_core.env import TetheredRobotEnv
-from tcfpp_core.experiment.cases import GROUPS
-from tcfpp_core.experiment.run import EXPERIMENT_GOAL_TOLERANCE
 from tcfpp_core.homotopy import compute_reference_path
 from tcfpp_core.homotopy.clearance import path_clearance
 from tcfpp_core.learning.guide import guide_path
+from tcfpp_core.learning.pipeline import TRAINING_SIM
 from tcfpp_core.maps import load_problem
 from tcfpp_core.problem import Problem
-from tcfpp_core.sim.params import SimParams
 from tcfpp_core.sim.paths import resample_polyline
+from tools.experiment.cases import GROUPS
 
 LOOKAHEAD = 0.6
 """Distance [m] of the heading target ahead on the path."""
@@ -44,7 +43,7 @@ TOLERANCE = 0.15
 
 def drive(problem: Problem, path: Sequence[Point]) -> tuple[str, float, int]:
     """(termination, return, steps) of the heading controller along ``path``."""
-    env = TetheredRobotEnv(problem, path, sim=SimParams(goal_tolerance=EXPERIMENT_GOAL_TOLERANCE))
+    env = TetheredRobotEnv(problem, path, sim=TRAINING_SIM)
     wp = resample_polyline(np.asarray(path, dtype=float), 0.1)
     env.reset()
     idx, total = 0, 0.0

@@ -2,8 +2,9 @@
 
 Both runs use the same stable-baselines3 DQN, network and hyper-parameters (paper Table 1,
 ``DQNParams()``), the same budget and one torch thread, in this one process, so that the
-ratio shows what the tethered-robot simulator costs next to learning itself. The target
-(issue 4) is a ratio of at least 0.8.
+ratio shows what the tethered-robot simulator costs next to learning itself (the target is
+a ratio of at least 0.8). The TCFPP run includes the pipeline's greedy evaluations every
+2,000 steps.
 
     .venv/bin/python benchmarks/training.py [--timesteps 20000] [--map dots-1]
 """
@@ -11,9 +12,7 @@ ratio shows what the tethered-robot simulator costs next to learning itself. The
 from __future__ import annotations
 
 import argparse
-import tempfile
 import time
-from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -60,7 +59,8 @@ def _time_sb3(env: gym.Env[np.ndarray, np.int64], params: DQNParams, seed: int) 
 
 def main() -> None:
     from tcfpp_core.homotopy.reference import compute_reference_path
-    from tcfpp_core.learning.train import train_policy
+    from tcfpp_core.learning.pipeline import DEFAULT_EVAL_INTERVAL
+    from tcfpp_core.learning.train import train_dqn
     from tcfpp_core.maps import load_problem
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -78,10 +78,9 @@ def main() -> None:
     )
     for rep in range(args.repeats):
         trivial = _time_sb3(TrivialEnv(), params, seed=rep)
-        with tempfile.TemporaryDirectory() as tmp:
-            out = train_policy(
-                problem, ref.reference_path, params, seed=rep, out_path=Path(tmp) / "p.zip"
-            )
+        out = train_dqn(
+            problem, ref.reference_path, params, seed=rep, eval_interval=DEFAULT_EVAL_INTERVAL
+        )
         tcfpp = out.progress.steps_per_s
         print(
             f"run {rep}: SB3 DQN on TrivialEnv: {trivial:8.0f} steps/s | "

@@ -1,14 +1,20 @@
 """``tcfpp train PROBLEM.json [--timesteps N] [--seed S] [--out DIR]``.
 
-Computes the reference path, trains a DQN policy (paper Table 1 defaults) with a progress
-bar on stderr, rolls it out greedily and prints the result JSON: planned path,
-reached_goal, pure-pursuit metrics, policy file and reference path.
+Runs the train-and-plan pipeline (the same one as a service job): reference path, guide,
+DQN training (paper Table 1 defaults) with a progress bar on stderr, the choice of the
+plan and its pure-pursuit tracking. Prints the result JSON, whose first fields say what
+the plan is worth (``outcome``, ``summary``, ``reached_goal``, ``plan_source``).
+
+Exit status: 0 when the planned path reaches the goal by tracking; 1 when it does not
+(the result then names a fallback and advice, and one line on stderr says so); 2 for bad
+input.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -26,47 +32,46 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def _options(text: str | None) -> dict[str, object]:
+    from tcfpp_core.exceptions import InvalidOption
+
+    if not text:
+        return {}
+    try:
+        options = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InvalidOption(f"not valid JSON: {exc.msg}", "options") from None
+    if not isinstance(options, dict):
+        raise InvalidOption("must be a JSON object", "options")
+    return options
+
+
 def run(args: argparse.Namespace) -> int:
     """Train, plan, evaluate, print JSON."""
     from pathlib import Path
 
     from cli._io import print_json, read_problem
-    from tcfpp_core.exceptions import InfeasibleGoal, InvalidOption
-    from tcfpp_core.homotopy.reference import compute_reference_path
-    from tcfpp_core.learning.guide import guide_path
     from tcfpp_core.learning.params import DQNParams
-    from tcfpp_core.learning.rollout import plan_with_policy
-    from tcfpp_core.learning.train import TrainingProgress, problem_hash, train_policy
-    from tcfpp_core.sim.evaluate import evaluate_path
+    from tcfpp_core.learning.pipeline import PipelineParams, train_and_plan
+    from tcfpp_core.learning.train import TrainingProgress, metadata_path_for, problem_hash
 
     problem = read_problem(args.problem)
-    options: dict[str, object] = {}
-    if args.options:
-        try:
-            options = json.loads(args.options)
-        except json.JSONDecodeError as exc:
-            raise InvalidOption(f"not valid JSON: {exc.msg}", "options") from None
-        if not isinstance(options, dict):
-            raise InvalidOption("must be a JSON object", "options")
+    options = _options(args.options)
     if args.timesteps is not None:
         options["total_timesteps"] = args.timesteps
-    params = DQNParams.from_dict(options)
-    ref = compute_reference_path(problem)
-    if not ref.feasible or ref.reference_path is None:
-        raise InfeasibleGoal(ref.message or "the goal is unreachable with this cable", "goal")
-    guide = guide_path(problem, ref.h_signature or (), ref.reference_path)
-    out_dir = Path(args.out)
-    policy_file = out_dir / f"policy-{problem_hash(problem)[:12]}-s{args.seed}.zip"
+    params = PipelineParams(dqn=DQNParams.from_dict(options), use_reference=not args.no_reference)
+    policy_file = Path(args.out) / f"policy-{problem_hash(problem)[:12]}-s{args.seed}.zip"
 
     bar = None
     if not args.quiet:
         from tqdm import tqdm
 
-        bar = tqdm(total=params.total_timesteps, unit="step", desc="training", leave=False)
+        bar = tqdm(total=params.dqn.total_timesteps, unit="step", desc="training", leave=False)
 
     def on_progress(p: TrainingProgress) -> None:
         if bar is None:
             return
+        bar.set_description(p.stage, refresh=False)
         bar.n = p.timesteps
         post: dict[str, object] = {"ep": p.episodes}
         if p.mean_episode_reward is not None:
@@ -77,12 +82,10 @@ def run(args: argparse.Namespace) -> int:
         bar.refresh()
 
     try:
-        outcome = train_policy(
+        plan = train_and_plan(
             problem,
-            guide,
             params,
             seed=args.seed,
-            use_reference=not args.no_reference,
             out_path=policy_file,
             progress=on_progress,
             progress_interval_s=0.5,
@@ -90,21 +93,14 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if bar is not None:
             bar.close()
-    assert outcome.policy_path is not None
-    planned = plan_with_policy(
-        outcome.policy_path, problem, guide, use_reference=not args.no_reference
-    )
-    evaluation = evaluate_path(problem, planned.path)
     print_json(
         {
-            **planned.to_dict(),
-            "metrics": evaluation.metrics.to_dict(),
-            "policy_file": str(outcome.policy_path),
-            "metadata_file": str(outcome.metadata_path),
-            "reference_path": [list(p) for p in ref.reference_path],
-            "reference_h_signature": list(ref.h_signature or ()),
-            "guide_path": [list(p) for p in guide],
-            "training": outcome.progress.to_dict(),
+            **plan.to_dict(),
+            "policy_file": str(plan.policy_path),
+            "metadata_file": str(metadata_path_for(Path(str(plan.policy_path)))),
         }
     )
+    if not plan.reached_goal:
+        print(f"tcfpp train: {plan.summary}", file=sys.stderr)
+        return 1
     return 0

@@ -213,6 +213,7 @@ def job_view(rec: JobRecord, *, include_problem: bool = False) -> dict[str, Any]
         "elapsed_s": 0.0,
         "steps_per_s": 0.0,
         "eta_s": None,
+        "stage": "queued",
     }
     out: dict[str, Any] = {
         "id": rec.id,

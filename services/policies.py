@@ -12,9 +12,8 @@ from pathlib import Path
 from typing import Any
 
 from services.context import ServiceContext
-from services.planning import parse_problem, reference_path_result
+from services.planning import parse_problem
 from services.policy_store import PolicyInfo
-from services.training import planned_view
 from tcfpp_core.exceptions import InfeasibleGoal
 
 __all__ = ["download_policy", "get_policy", "policy_view", "rollout_policy"]
@@ -64,35 +63,25 @@ def rollout_policy(
     policy_id: str,
     problem_data: dict[str, Any] | None,
 ) -> dict[str, Any]:
-    """Replay a policy greedily: the planned path, reached_goal and its tracking metrics.
+    """Replay a policy with the settings it was trained with: the plan and its tracking.
 
-    Without ``problem_data`` the policy replays the problem it was trained on, with its
-    reference path. With one (say, the same map from another start), the reference path
-    is planned for it first.
+    Without ``problem_data`` the policy replays the problem it was trained on (the answer
+    then equals its training job's plan). With one (say, the same map from another start),
+    the reference path and guide are planned for it first.
     """
-    from tcfpp_core.learning.rollout import plan_with_policy
+    from tcfpp_core.learning.pipeline import replay_policy
 
     info, data = ctx.policies.data(policy_id, tenant)
-    if problem_data is None:
-        problem = parse_problem(info.metadata["problem"], max_obstacles=ctx.settings.max_obstacles)
-        reference = [(float(p[0]), float(p[1])) for p in info.metadata["reference_path"]]
-    else:
+    problem = None
+    if problem_data is not None:
         problem = parse_problem(
             problem_data, max_obstacles=ctx.settings.max_obstacles, where="problem"
         )
-        ref = reference_path_result(problem)
-        if not ref.feasible or ref.reference_path is None:
-            raise InfeasibleGoal(
-                "the goal is unreachable with this cable placement and length", "problem.goal"
-            )
-        reference = list(ref.reference_path)
     with tempfile.TemporaryDirectory(prefix="tcfpp-rollout-") as tmp:
         path = Path(tmp) / "policy.zip"
         path.write_bytes(data)
-        planned = plan_with_policy(path, problem, reference)
-        view = planned_view(problem, planned)
-    return {
-        "policy_id": info.id,
-        "reference_path": [list(p) for p in reference],
-        **view,
-    }
+        try:
+            plan = replay_policy(path, problem)
+        except InfeasibleGoal as exc:
+            raise InfeasibleGoal(exc.message, "problem.goal") from None
+    return {"policy_id": info.id, **plan.to_dict()}

@@ -1,9 +1,10 @@
 """Running a training job (the worker's use case).
 
 :func:`run_training_job` is all a Celery task does: it takes the job's lease
-(:meth:`~services.job_store.JobStore.begin_attempt`), trains with the learning library's
-:func:`~tcfpp_core.learning.train.train_policy`, writes progress, honours cancellation,
-stores the policy, replays it for the planned path and writes the result.
+(:meth:`~services.job_store.JobStore.begin_attempt`), runs the core's train-and-plan
+pipeline (:func:`~tcfpp_core.learning.pipeline.train_and_plan`: reference path, guide,
+training, choice of the plan, tracking), writes progress, honours cancellation, stores
+the policy and writes the plan as the job's result.
 
 While the attempt runs a daemon thread renews the lease every ``heartbeat_interval_s``:
 the heartbeat stops with the process, which is how a lost worker is told from a slow one.
@@ -24,7 +25,7 @@ from services.context import ServiceContext
 from services.policy_store import policy_id_for_job
 from tcfpp_core.exceptions import TcfppError
 
-__all__ = ["fail_timed_out", "holder_id", "planned_view", "run_training_job"]
+__all__ = ["fail_timed_out", "holder_id", "pipeline_params", "run_training_job"]
 
 _log = logging.getLogger(__name__)
 
@@ -185,70 +186,51 @@ def fail_timed_out(ctx: ServiceContext, job_id: str, limit_s: float) -> bool:
 def _train_and_store(
     ctx: ServiceContext, rec: Any, att: _Attempt
 ) -> tuple[str, dict[str, Any] | None, dict[str, Any] | None]:
-    from tcfpp_core.learning.guide import guide_path
-    from tcfpp_core.learning.params import DQNParams
-    from tcfpp_core.learning.rollout import plan_with_policy
-    from tcfpp_core.learning.train import train_policy
+    from tcfpp_core.learning.pipeline import TrainingStopped, train_and_plan
     from tcfpp_core.problem import problem_from_dict
 
     problem = problem_from_dict(rec.problem, max_obstacles=ctx.settings.max_obstacles)
-    training = dict(rec.training)
-    seed = int(training.pop("seed", 0))
-    params = DQNParams.from_dict(training)
-    stored = rec.reference or {}
-    shortest = tuple((float(p[0]), float(p[1])) for p in stored.get("reference_path") or [])
-    sig = stored.get("h_signature")
-    reference = shortest if sig is None else guide_path(problem, tuple(sig), shortest)
+    params, seed = pipeline_params(rec.training)
     with tempfile.TemporaryDirectory(prefix="tcfpp-job-") as tmp:
-        outcome = train_policy(
-            problem,
-            reference,
-            params,
-            seed=seed,
-            out_path=Path(tmp) / "policy.zip",
-            progress=att.on_progress,
-            should_stop=att.should_stop,
-            progress_interval_s=1.0,
-        )
-        if outcome.progress is not None:
-            att.last_progress = {**outcome.progress.to_dict(), "updated_at": time.time()}
-        if outcome.cancelled or outcome.policy_path is None:
+        try:
+            plan = train_and_plan(
+                problem,
+                params,
+                seed=seed,
+                out_path=Path(tmp) / "policy.zip",
+                progress=att.on_progress,
+                should_stop=att.should_stop,
+                progress_interval_s=1.0,
+            )
+        except TrainingStopped as stop:
+            att.last_progress = {**stop.progress.to_dict(), "updated_at": time.time()}
             if att.timed_out:
                 msg = f"the job exceeded its time limit of {rec.time_limit_s:.0f} s"
                 return "failed", None, {"type": "time_limit", "message": msg}
             return "cancelled", None, None
-        data = Path(outcome.policy_path).read_bytes()
+        assert plan.policy_path is not None and plan.progress is not None
+        att.last_progress = {**plan.progress.to_dict(), "updated_at": time.time()}
         info = ctx.policies.put(
             policy_id=policy_id_for_job(rec.id),
             tenant=rec.tenant,
             job_id=rec.id,
-            data=data,
-            metadata=outcome.metadata,
+            data=plan.policy_path.read_bytes(),
+            metadata=plan.metadata,
         )
-        planned = plan_with_policy(outcome.policy_path, problem, reference)
     result = {
+        **plan.to_dict(),
         "policy_id": info.id,
         "policy_sha256": info.sha256,
         "policy_size_bytes": info.size_bytes,
-        **planned_view(problem, planned),
     }
     return "succeeded", result, None
 
 
-def planned_view(problem: Any, planned: Any) -> dict[str, Any]:
-    """Planned path, reached_goal and the pure-pursuit metrics of the planned path."""
-    from tcfpp_core.sim.evaluate import evaluate_path
+def pipeline_params(training: dict[str, Any]) -> tuple[Any, int]:
+    """The pipeline settings and seed of a job's ``training`` object (validated at submit)."""
+    from tcfpp_core.learning.params import DQNParams
+    from tcfpp_core.learning.pipeline import PipelineParams
 
-    path = [list(map(float, p)) for p in planned.path]
-    out: dict[str, Any] = {"planned_path": path, "reached_goal": bool(planned.reached_goal)}
-    if hasattr(planned, "to_dict"):
-        extra = planned.to_dict()
-        out["rollout"] = {k: v for k, v in extra.items() if k not in ("path", "raw_path")}
-    metrics = None
-    if len(path) >= 2:
-        try:
-            metrics = evaluate_path(problem, [(p[0], p[1]) for p in path]).metrics.to_dict()
-        except TcfppError as exc:
-            out["metrics_error"] = {"message": exc.message, "field": exc.field}
-    out["metrics"] = metrics
-    return out
+    options = dict(training)
+    seed = int(options.pop("seed", 0))
+    return PipelineParams(dqn=DQNParams.from_dict(options)), seed

@@ -7,15 +7,15 @@ from pathlib import Path
 
 import pytest
 
-from tcfpp_core.experiment.cases import GROUPS, PAPER_TABLE2, RunSpec, build_specs
-from tcfpp_core.experiment.harness import (
+from tools.experiment.cases import GROUPS, PAPER_TABLE2, RunSpec, build_specs
+from tools.experiment.harness import (
     _append,
     completed_keys,
     pending_specs,
     read_rows,
     run_experiment,
 )
-from tcfpp_core.experiment.report import (
+from tools.experiment.report import (
     check_targets,
     group_means,
     runs_markdown,
@@ -93,7 +93,7 @@ def _synthetic() -> list[dict[str, str]]:
                 t,
                 1.0 + i,
                 0.0,
-                planned_reached_goal="True" if i else "False",
+                tracking_reached_goal="True" if i else "False",
             )
         )
     return [{k: str(v) for k, v in r.items()} for r in rows]
@@ -118,7 +118,7 @@ def test_targets_by_hand() -> None:
     # Only dots-2 reached the goal: 11 / 8 = 1.375, beyond +30 %.
     assert any(line.startswith("FAIL: TCFPP path +37.5%") for line in lines)
     assert any(line.startswith("PASS: no N_cr") for line in lines)
-    assert any(line.startswith("FAIL: goal reached in 1/2") for line in lines)
+    assert any(line.startswith("FAIL: goal reached by tracking in 1/2") for line in lines)
 
 
 def test_contact_target_compares_the_same_cases() -> None:
@@ -128,7 +128,7 @@ def test_contact_target_compares_the_same_cases() -> None:
     for i, (d_co, reached) in enumerate(((6.0, "False"), (0.0, "True"))):
         k = f"dots-{i + 1}-s2.default.t1.s0"
         rows.append(_row(k, "s2-dots", "dijkstra", 10.0, d_co, 0.0))
-        rows.append(_row(k, "s2-dots", "tcfpp", 10.0, 0.0, 0.0, planned_reached_goal=reached))
+        rows.append(_row(k, "s2-dots", "tcfpp", 10.0, 0.0, 0.0, tracking_reached_goal=reached))
     lines = check_targets([{k: str(v) for k, v in r.items()} for r in rows])
     s2 = next(line for line in lines if "Scenario 2 (Dots)" in line)
     assert s2.startswith("FAIL") and "0.00 < Dijkstra N_co 0.00" in s2
@@ -146,7 +146,7 @@ def test_contact_rates_equal_up_to_rounding_are_a_tie() -> None:
             12.8,
             599.9999999999999,
             0.0,
-            planned_reached_goal="True",
+            tracking_reached_goal="True",
         ),
     ]
     lines = check_targets([{k: str(v) for k, v in r.items()} for r in rows])
@@ -161,7 +161,7 @@ def test_table3_compares_the_seeds_the_penalty_variants_ran_with() -> None:
         k = f"dots-1-s2.{variant}.t1.s{seed}"
         rows.append(
             _row(k, "s2-dots", "tcfpp", 10.0, 0.0, cr, seed=seed, variant=variant)
-            | {"planned_reached_goal": "True"}
+            | {"tracking_reached_goal": "True"}
         )
     table = table3_markdown([{k: str(v) for k, v in r.items()} for r in rows])
     half = next(line for line in table.splitlines() if line.startswith("| 0.5 |"))
@@ -174,13 +174,17 @@ def test_goal_target_counts_each_seed() -> None:
     rows: list[dict[str, object]] = []
     for seed, reached in ((0, "False"), (0, "True"), (1, "True"), (1, "True")):
         k = f"dots-{len(rows) + 1}.default.t1.s{seed}"
+        final = "True" if seed == 1 else "False"  # seed 0's plan came from a snapshot
         rows.append(
-            _row(k, "s1-dots", "tcfpp", 10.0, 0.0, 0.0, seed=seed, planned_reached_goal=reached)
+            _row(k, "s1-dots", "tcfpp", 10.0, 0.0, 0.0, seed=seed, tracking_reached_goal=reached)
+            | {"final_reached_goal": final}
         )
     lines = check_targets([{k: str(v) for k, v in r.items()} for r in rows])
-    goal = next(line for line in lines if "goal reached in" in line)
-    assert goal.startswith("FAIL: goal reached in 3/4 TCFPP runs (75%")
-    assert goal.endswith("seed 0: 1/2, seed 1: 2/2)")
+    goal = next(line for line in lines if "goal reached by tracking in" in line)
+    assert goal.startswith("FAIL: goal reached by tracking in 3/4 TCFPP runs (75%")
+    assert goal.endswith(
+        "seed 0: 1/2, seed 1: 2/2); by the final policy's plan in 2/4, by a snapshot's in 1"
+    )
 
 
 def test_every_run_table_has_one_line_per_case_and_seed_in_group_order() -> None:
@@ -197,7 +201,7 @@ def test_every_run_table_has_one_line_per_case_and_seed_in_group_order() -> None
             0.5,
             0.0,
             seed=1,
-            planned_reached_goal="True",
+            tracking_reached_goal="True",
             train_goal_rate=0.25,
         ),
     ]
@@ -236,8 +240,10 @@ def test_end_to_end_tiny_run_and_resume(tmp_path: Path) -> None:
     by = {r["method"]: r for r in rows}
     assert not by["dijkstra"]["error"], by["dijkstra"]["error"]
     assert by["dijkstra"]["signature_source"] in ("tcfpp", "reference")
-    if by["tcfpp"]["planned_reached_goal"] != "True":
-        assert by["dijkstra"]["signature_source"] == "reference"
+    # The label and the class given to the baselines agree with the tracking.
+    reached = by["tcfpp"]["tracking_reached_goal"] == "True"
+    assert (by["tcfpp"]["plan_source"] == "none") == (not reached)
+    assert by["dijkstra"]["signature_source"] == ("tcfpp" if reached else "reference")
     assert float(by["dijkstra"]["L_path"]) < float(by["voronoi"]["L_path"])
     assert (tmp_path / "paths" / f"{spec.key}.json").exists()
     assert run_experiment([spec], csv_path, tmp_path, tmp_path / "pol", jobs=1) == 0

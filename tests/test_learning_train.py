@@ -1,4 +1,4 @@
-"""Tiny-budget DQN training: reaches the goal, is reproducible, cancels, saves metadata.
+"""Tiny-budget DQN training (``train_dqn``): progress, statistics, reproducibility, stopping.
 
 The problem is a 4 m x 3 m empty room with the goal 2 m straight ahead of the start, so
 that a few thousand steps of a network with one 8-unit layer learn it.
@@ -6,23 +6,14 @@ that a few thousand steps of a network with one 8-unit layer learn it.
 
 from __future__ import annotations
 
-import json
 import math
-import zipfile
-from pathlib import Path
+from typing import Any
 
 import pytest
 
 from tcfpp_core.exceptions import InvalidOption, InvalidPath
 from tcfpp_core.learning.params import DQNParams
-from tcfpp_core.learning.rollout import plan_with_policy
-from tcfpp_core.learning.train import (
-    METADATA_MEMBER,
-    TrainingProgress,
-    problem_hash,
-    read_policy_metadata,
-    train_policy,
-)
+from tcfpp_core.learning.train import TrainingProgress, train_dqn
 from tcfpp_core.problem import problem_from_dict
 
 ROOM = problem_from_dict(
@@ -44,76 +35,80 @@ TINY = DQNParams(
 
 
 @pytest.fixture(scope="module")
-def trained(tmp_path_factory: pytest.TempPathFactory) -> tuple[object, list[TrainingProgress]]:
+def trained() -> tuple[Any, list[TrainingProgress]]:
     reports: list[TrainingProgress] = []
-    out = tmp_path_factory.mktemp("pol") / "policy"
-    outcome = train_policy(
-        ROOM, REF, TINY, seed=0, out_path=out, progress=reports.append, progress_interval_s=0.0
-    )
-    return outcome, reports
+    out = train_dqn(ROOM, REF, TINY, seed=0, progress=reports.append, progress_interval_s=0.0)
+    return out, reports
 
 
-def test_tiny_training_reaches_the_goal(trained: tuple) -> None:
-    outcome, _ = trained
-    assert not outcome.cancelled
-    assert outcome.policy_path.name == "policy.zip"
-    assert outcome.policy_path is not None
-    planned = plan_with_policy(outcome.policy_path, ROOM, REF)
-    assert planned.reached_goal
-    assert planned.termination == "goal"
-    assert planned.path[0] == (1.0, 1.5)
-    assert planned.path[-1] == (3.0, 1.5)
-    # Straight along y = 1.5: nothing to simplify but the ends.
-    assert len(planned.path) <= 3
-    assert all(abs(y - 1.5) < 1e-6 for _, y in planned.path)
-
-
-def test_progress_is_reported_to_the_end(trained: tuple) -> None:
-    outcome, reports = trained
-    assert reports[-1].timesteps == 2000
-    assert reports[-1].fraction == 1.0
-    assert outcome.progress.episodes >= 1
-    ts = [r.timesteps for r in reports]
-    assert ts == sorted(ts)
-    assert 0.0 <= (reports[-1].goal_reached_rate or 0.0) <= 1.0
-
-
-def test_metadata_in_zip_and_sidecar(trained: tuple) -> None:
-    outcome, _ = trained
-    with zipfile.ZipFile(outcome.policy_path) as archive:
-        names = archive.namelist()
-    assert METADATA_MEMBER in names
-    assert "policy.pth" in names
-    meta = read_policy_metadata(outcome.policy_path)
-    assert meta["problem_hash"] == problem_hash(ROOM)
-    assert meta["reference_path"] == [[1.0, 1.5], [3.0, 1.5]]
-    assert meta["training"]["net_arch"] == [8]
-    assert meta["training"]["total_timesteps"] == 2000
-    assert meta["seed"] == 0
-    assert meta["reward"]["p_cable_robot"] == -0.5
-    assert "stable-baselines3" in meta["versions"] and "torch" in meta["versions"]
-    side = json.loads(outcome.metadata_path.read_text())
-    assert side == meta
-
-
-def test_same_seed_same_path(tmp_path: Path) -> None:
-    params = DQNParams(total_timesteps=600, learning_starts=100, buffer_size=500, net_arch=(8,))
+def _weights_equal(a: Any, b: Any) -> bool:
     import torch
-    from stable_baselines3 import DQN
 
-    paths, weights = [], []
-    for i, seed in enumerate((7, 7, 8)):
-        out = train_policy(ROOM, REF, params, seed=seed, out_path=tmp_path / f"p{i}.zip")
-        assert out.policy_path is not None
-        paths.append(plan_with_policy(out.policy_path, ROOM, REF).raw_path)
-        weights.append(DQN.load(out.policy_path, device="cpu").policy.state_dict())
-    assert paths[0] == paths[1]
-    # Bit-identical networks for the same seed; another seed gives another network.
-    assert all(torch.equal(weights[0][k], weights[1][k]) for k in weights[0])
-    assert not all(torch.equal(weights[0][k], weights[2][k]) for k in weights[0])
+    sa, sb = a.policy.state_dict(), b.policy.state_dict()
+    return sa.keys() == sb.keys() and all(torch.equal(sa[k], sb[k]) for k in sa)
 
 
-def test_cancellation_stops_training(tmp_path: Path) -> None:
+def test_progress_is_reported_at_every_step_to_the_end(trained: tuple) -> None:
+    out, reports = trained
+    assert not out.stopped
+    # progress_interval_s=0: one report per step, then the final one.
+    assert [r.timesteps for r in reports] == [*range(1, 2001), 2000]
+    assert reports[-1].fraction == 1.0 and reports[-1].eta_s == 0.0
+    assert {r.stage for r in reports} == {"training"}
+    assert out.progress == reports[-1]
+
+
+def test_episode_statistics_match_the_monitor_records(trained: tuple) -> None:
+    """Episodes and mean return equal what the Monitor wrapper recorded."""
+    out, _ = trained
+    monitor = out.model.get_env().envs[0]  # DummyVecEnv -> Monitor
+    returns = monitor.get_episode_rewards()
+    assert out.progress.episodes == len(returns) >= 2
+    window = returns[-100:]
+    assert out.progress.mean_episode_reward == pytest.approx(sum(window) / len(window))
+    assert out.progress.goal_reached_rate is not None and out.progress.goal_reached_rate > 0
+
+
+def test_goal_rate_is_zero_where_the_goal_cannot_be_reached() -> None:
+    walled = problem_from_dict(
+        {
+            "map": {
+                "width": 4,
+                "height": 3,
+                "obstacles": [{"type": "rectangle", "min": [1.8, 0.0], "max": [2.2, 3.0]}],
+            },
+            "start": {"x": 1, "y": 1.5, "theta": 0},
+            "goal": {"x": 3, "y": 1.5},
+            "cable": {"base": [0.5, 1.5], "length": 10},
+        }
+    )
+    out = train_dqn(walled, REF, DQNParams(total_timesteps=600, learning_starts=100, net_arch=(8,)))
+    assert out.progress.episodes >= 1
+    assert out.progress.goal_reached_rate == 0.0
+
+
+def test_same_seed_same_weights_other_seed_other_weights() -> None:
+    params = DQNParams(total_timesteps=600, learning_starts=100, buffer_size=500, net_arch=(8,))
+    a, b, c = (train_dqn(ROOM, REF, params, seed=s).model for s in (7, 7, 8))
+    assert _weights_equal(a, b)
+    assert not _weights_equal(a, c)
+
+
+def test_greedy_snapshots_leave_training_unchanged() -> None:
+    params = DQNParams(total_timesteps=800, learning_starts=100, buffer_size=500, net_arch=(8,))
+    plain = train_dqn(ROOM, REF, params, seed=3)
+    evald = train_dqn(ROOM, REF, params, seed=3, eval_interval=100, keep_snapshots=3)
+    # Greedy evaluation draws no random numbers: the same network and the same episodes.
+    assert _weights_equal(plain.model, evald.model)
+    assert plain.progress.episodes == evald.progress.episodes
+    assert evald.evaluations == 7  # at 100, 200, ..., 700 (not at the last step)
+    assert len(evald.snapshots) <= 3
+    assert all(s.timesteps % 100 == 0 and s.timesteps < 800 for s in evald.snapshots)
+    rets = [s.greedy_return for s in evald.snapshots]
+    assert rets == sorted(rets, reverse=True)
+
+
+def test_should_stop_stops_at_the_step_it_answers_true() -> None:
     calls = []
 
     def stop() -> bool:
@@ -121,50 +116,21 @@ def test_cancellation_stops_training(tmp_path: Path) -> None:
         return len(calls) >= 2
 
     params = DQNParams(total_timesteps=200_000, learning_starts=100, net_arch=(8,))
-    out = train_policy(
-        ROOM, REF, params, out_path=tmp_path / "c.zip", should_stop=stop, progress_interval_s=0.0
-    )
-    assert out.cancelled
-    assert out.policy_path is None
+    out = train_dqn(ROOM, REF, params, should_stop=stop, progress_interval_s=0.0)
+    assert out.stopped
     assert out.progress.timesteps == 2  # polled at every step here: stopped at the second
-    assert not (tmp_path / "c.zip").exists()
 
 
-def test_bad_inputs_name_the_field(tmp_path: Path) -> None:
+def test_bad_inputs_name_the_field() -> None:
     with pytest.raises(InvalidOption) as exc:
-        train_policy(ROOM, REF, TINY, seed=-1, out_path=tmp_path / "x")
+        train_dqn(ROOM, REF, TINY, seed=-1)
     assert exc.value.field == "training.seed"
     with pytest.raises(InvalidPath) as exc2:
-        train_policy(ROOM, [(1.0, 1.5)], TINY, out_path=tmp_path / "x")
+        train_dqn(ROOM, [(1.0, 1.5)], TINY)
     assert exc2.value.field == "reference_path"
     with pytest.raises(InvalidPath) as exc2:
-        train_policy(ROOM, [(1.0, 1.5), (math.inf, 1.0)], TINY, out_path=tmp_path / "x")
+        train_dqn(ROOM, [(1.0, 1.5), (math.inf, 1.0)], TINY)
     assert exc2.value.field == "reference_path[1]"
-
-
-@pytest.mark.slow
-def test_full_budget_on_dots_1_reaches_the_goal(tmp_path: Path) -> None:
-    """The paper's budget (300,000 steps, Table 1) on a bundled Dots map; minutes long."""
-    from tcfpp_core.homotopy.reference import compute_reference_path
-    from tcfpp_core.maps import load_problem
-
-    problem = load_problem("dots-1")
-    ref = compute_reference_path(problem)
-    assert ref.reference_path is not None
-    out = train_policy(problem, ref.reference_path, DQNParams(), out_path=tmp_path / "d1")
-    assert out.policy_path is not None
-    planned = plan_with_policy(out.policy_path, problem, ref.reference_path)
-    assert planned.reached_goal
-
-
-def test_evaluation_snapshots_leave_training_unchanged(tmp_path: Path) -> None:
-    params = DQNParams(total_timesteps=800, learning_starts=100, buffer_size=500, net_arch=(8,))
-    plain = train_policy(ROOM, REF, params, seed=3, out_path=tmp_path / "a", eval_interval=None)
-    evald = train_policy(ROOM, REF, params, seed=3, out_path=tmp_path / "b", eval_interval=100)
-    # Greedy evaluation draws no random numbers: the same episodes, returns and goal rate.
-    assert plain.progress.episodes == evald.progress.episodes
-    assert plain.progress.mean_episode_reward == evald.progress.mean_episode_reward
-    assert plain.progress.goal_reached_rate == evald.progress.goal_reached_rate
-    sel = evald.metadata["selected_policy"]
-    assert sel["reason"] == "final" or sel["timesteps"] % 100 == 0
-    assert plain.metadata["selected_policy"]["reason"] == "final"
+    with pytest.raises(InvalidOption) as exc:
+        train_dqn(ROOM, REF, TINY, keep_snapshots=0)
+    assert exc.value.field == "keep_snapshots"

@@ -153,7 +153,7 @@ class DQNParams:
         Args:
             data: ``{"learning_rate": 0.001, "net_arch": [256, 256], ...}``.
             ignore: names to skip silently (e.g. ``{"seed"}``, which is an argument of
-                :func:`~tcfpp_core.learning.train.train_policy`, not a hyper-parameter).
+                :func:`~tcfpp_core.learning.pipeline.train_and_plan`, not a hyper-parameter).
 
         Raises:
             InvalidOption: ``field="training.<name>"`` for an unknown name or a bad value.

@@ -1,6 +1,6 @@
 """The planned path of a trained policy: greedy rollout, then waypoint simplification.
 
-:func:`plan_with_policy` replays a policy greedily (``deterministic=True``: the action of
+:func:`plan_with_model` replays a policy greedily (``deterministic=True``: the action of
 largest Q-value) in ``tcfpp/TetheredRobot-v0`` from the problem's start until the goal is
 reached, the robot collides or the episode's step limit truncates it. The visited robot
 positions (one per 0.1 s step) are then reduced to waypoints by :func:`simplify_path`.
@@ -18,7 +18,6 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -34,7 +33,6 @@ __all__ = [
     "PlannedPath",
     "greedy_rollout",
     "plan_with_model",
-    "plan_with_policy",
     "simplify_path",
 ]
 
@@ -203,46 +201,6 @@ def _finish(
     )
 
 
-def plan_with_policy(
-    policy_path: Path | str,
-    problem: Problem,
-    reference_path: Sequence[Point],
-    *,
-    reward: Any = None,
-    sim: Any = None,
-    max_steps: int | None = None,
-    use_reference: bool = True,
-    seed: int = 0,
-    tolerance: float = DEFAULT_SIMPLIFY_TOLERANCE,
-) -> PlannedPath:
-    """Greedy rollout of a saved policy, simplified to waypoints (see module doc).
-
-    Only load policies from a trusted store: loading a stable-baselines3 zip unpickles it.
-
-    Args:
-        policy_path: the zip written by :func:`~tcfpp_core.learning.train.train_policy`.
-        problem: the problem it was trained on.
-        reference_path: its reference path (the environment needs it for its rewards).
-        reward, sim, max_steps, use_reference: as given to ``train_policy``.
-        seed: the environment's reset seed (the environment is deterministic).
-        tolerance: RDP tolerance [m].
-    """
-    from stable_baselines3 import DQN
-
-    model = DQN.load(str(policy_path), device="cpu")
-    return plan_with_model(
-        model,
-        problem,
-        reference_path,
-        reward=reward,
-        sim=sim,
-        max_steps=max_steps,
-        use_reference=use_reference,
-        seed=seed,
-        tolerance=tolerance,
-    )
-
-
 def plan_with_model(
     model: Any,
     problem: Problem,
@@ -255,7 +213,16 @@ def plan_with_model(
     seed: int = 0,
     tolerance: float = DEFAULT_SIMPLIFY_TOLERANCE,
 ) -> PlannedPath:
-    """As :func:`plan_with_policy`, for a model already in memory."""
+    """Greedy rollout of ``model`` in the environment, simplified to waypoints.
+
+    Args:
+        model: a stable-baselines3 ``DQN`` (or anything with ``predict``).
+        problem: the problem.
+        reference_path: the path the environment's reward g follows.
+        reward, sim, max_steps, use_reference: as the environment was trained with.
+        seed: the environment's reset seed (the environment is deterministic).
+        tolerance: RDP tolerance [m].
+    """
     env = build_env(
         problem,
         reference_path,

@@ -3,8 +3,9 @@
 :func:`evaluate_path` drives the problem's robot (start pose, initial cable) along a path
 with :func:`~tcfpp_core.sim.pursuit.pursuit_command` at Δt steps and counts contacts.
 Tracking stops when the robot centre is within ``goal_tolerance`` of the path's last
-point, when the time limit is over, or when the robot has been held by the full-length
-cable for ``TETHER_STALL_STEPS`` consecutive steps.
+point (termination ``"goal"`` if that is also the problem's goal, else ``"path_end"``),
+when the time limit is over, or when the robot has been held by the full-length cable for
+``TETHER_STALL_STEPS`` consecutive steps.
 
 The optional trace (``record_trace=True``) is JSON-able::
 
@@ -188,11 +189,14 @@ def evaluate_path(
     time_s = steps * params.dt
     fx, fy, fth = (float(v) for v in pose)
     gx, gy = problem.goal.xy
+    reached_goal = math.hypot(fx - gx, fy - gy) <= tol
+    if termination == "goal" and not reached_goal:
+        termination = "path_end"  # the path ended somewhere else than the goal
     metrics = Metrics(
         path_length=length,
         n_co_per_min=per_minute(n_co, time_s),
         n_cr_per_min=per_minute(n_cr, time_s),
-        reached_goal=math.hypot(fx - gx, fy - gy) <= tol,
+        reached_goal=reached_goal,
         time_s=time_s,
         cable_length_used=used,
         tether_limit_events=tether,
@@ -202,7 +206,7 @@ def evaluate_path(
         robot_obstacle_steps=n_ro,
         out_of_map_steps=n_out,
         tracked_length=driven,
-        reached_path_end=termination == "goal",
+        reached_path_end=termination in ("goal", "path_end"),
         termination=termination,
         final_pose=(fx, fy, fth),
     )

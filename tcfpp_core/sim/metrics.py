@@ -39,8 +39,10 @@ class Metrics:
         out_of_map_steps: steps in which the robot disc crossed the map edge.
         tracked_length: distance driven by the robot centre [m].
         reached_path_end: the robot ended within the goal tolerance of the path's last point.
-        termination: why tracking stopped: ``"goal"`` (path end reached), ``"time_limit"``
-            or ``"tether_limit"`` (stalled against the full cable length).
+        termination: why tracking stopped: ``"goal"`` (the path's end, which is the
+            problem's goal, reached), ``"path_end"`` (the path's end reached, but it is not
+            the goal), ``"time_limit"`` or ``"tether_limit"`` (stalled against the full
+            cable length).
         final_pose: ``(x [m], y [m], θ [rad])`` at the end.
     """
 

@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 import hashlib
+import json
+import subprocess
+import sys
+from pathlib import Path
 from typing import Any
 
 import pytest
-from service_helpers import TINY_PROBLEM, tiny_training, wait_for
+from service_helpers import ROOT, TINY_PROBLEM, tiny_training, wait_for
 
 pytestmark = pytest.mark.service
 
@@ -45,8 +49,13 @@ def test_submit_progress_succeeded_and_policy_download(client: Any, worker: Any)
     path = result["planned_path"]
     assert len(path) >= 2
     assert path[0] == pytest.approx([1.0, 2.0], abs=1e-6)  # the rollout starts at the start
-    assert isinstance(result["reached_goal"], bool)
-    assert result["metrics"] is not None and "path_length" in result["metrics"]
+    # The label, the goal flag and the policy's source agree.
+    reached = result["reached_goal"]
+    assert result["outcome"] == ("reached_goal" if reached else "goal_not_reached")
+    assert (result["plan_source"] == "none") == (not reached)
+    assert (result["termination"] == "goal") == reached
+    assert (result["fallback"] is None) == reached
+    assert result["metrics"]["path_length"] > 0
 
     pid = result["policy_id"]
     info = client.get(f"/v1/policies/{pid}").json()
@@ -175,3 +184,62 @@ def test_a_job_over_its_time_limit_fails_with_the_reason(make_client: Any, worke
     assert final["status"] == "failed"
     assert final["error"]["type"] == "time_limit"
     assert final["progress"]["timesteps"] < 200_000
+
+
+def test_tcfpp_train_and_a_job_return_the_same_plan(
+    client: Any, worker: Any, tmp_path: Path
+) -> None:
+    """One pipeline: the CLI and a service job, same problem, seed and settings."""
+    training = tiny_training(3000, seed=5)
+    job = _submit(client, training).json()
+    problem_file = tmp_path / "problem.json"
+    problem_file.write_text(json.dumps(TINY_PROBLEM))
+    options = {k: v for k, v in training.items() if k not in ("seed", "total_timesteps")}
+    cli = subprocess.run(
+        [
+            sys.executable, "-m", "cli.main", "train", str(problem_file), "--quiet",
+            "--timesteps", "3000", "--seed", "5", "--options", json.dumps(options),
+            "--out", str(tmp_path / "policies"),
+        ],
+        cwd=ROOT, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert cli.returncode in (0, 1), cli.stderr
+    ours = json.loads(cli.stdout)
+    final = wait_for(client, job["id"], lambda j: j["status"] not in ("queued", "running"))
+    assert final["status"] == "succeeded", final["error"]
+    theirs = final["result"]
+    assert theirs["planned_path"] == ours["planned_path"]
+    for key in ("outcome", "reached_goal", "plan_source", "termination", "metrics", "tried"):
+        assert theirs[key] == ours[key], key
+    assert cli.returncode == (0 if ours["reached_goal"] else 1)
+
+
+DETOUR_PROBLEM: dict[str, Any] = {
+    "map": {
+        "width": 6.0,
+        "height": 4.0,
+        "obstacles": [{"type": "rectangle", "min": [2.8, 0.0], "max": [3.2, 3.0]}],
+    },
+    "robot": {"radius": 0.3},
+    "start": {"x": 1.0, "y": 1.0, "theta": 0.0},
+    "goal": {"x": 5.0, "y": 1.0},
+    "cable": {"base": [0.2, 1.0], "length": 20.0},
+}
+"""The goal lies behind a wall with a gap at the top: an untrained policy crashes."""
+
+
+def test_a_job_whose_plan_misses_the_goal_says_so_and_offers_the_guide(
+    client: Any, worker: Any
+) -> None:
+    untrained = {"total_timesteps": 64, "learning_starts": 64, "net_arch": [8], "seed": 0}
+    r = client.post("/v1/training-jobs", json={"problem": DETOUR_PROBLEM, "training": untrained})
+    assert r.status_code == 202, r.text
+    final = wait_for(client, r.json()["id"], lambda j: j["status"] not in ("queued", "running"))
+    assert final["status"] == "succeeded", final["error"]  # the job ran
+    result = final["result"]
+    assert list(result)[:4] == ["outcome", "summary", "reached_goal", "plan_source"]
+    assert result["outcome"] == "goal_not_reached"
+    assert result["reached_goal"] is False and result["plan_source"] == "none"
+    assert result["termination"] != "goal"
+    assert result["fallback"]["kind"] == "guide" and result["fallback"]["reached_goal"] is True
+    assert "fallback" in result["advice"]

@@ -1,20 +1,25 @@
-"""``tcfpp experiment {run,report,status} ...``: the paper's experiment (§6, Table 2).
+"""``python -m tools.experiment {run,report,status} ...``: the paper's experiment (§6, Table 2).
 
 ``run`` trains TCFPP and plans both baselines on every case (resuming: runs already in the
 CSV are skipped), in ``--jobs`` parallel processes with a progress bar, then writes the
 report. ``report`` rewrites ``table2.md`` (and ``table3.md``/``targets.txt``) and the
 Fig. 6-style PNGs from the CSV. ``status`` prints what is done as JSON.
 
-Example (the full experiment, one seed): ``tcfpp experiment run --jobs 2``.
+Example (the full experiment, one seed): ``python -m tools.experiment run --jobs 2``
+(``./dev experiment run --jobs 2``). Bad arguments exit with code 2 and one line on
+stderr naming the field.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import sys
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # pragma: no cover
-    from tcfpp_core.experiment.cases import RunSpec
+    from tools.experiment.cases import RunSpec
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -52,8 +57,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _specs(args: argparse.Namespace) -> list[RunSpec]:
     from tcfpp_core.exceptions import InvalidOption
-    from tcfpp_core.experiment.cases import GROUPS, VARIANTS, build_specs
     from tcfpp_core.learning.params import DQNParams
+    from tools.experiment.cases import GROUPS, VARIANTS, build_specs
 
     for g in args.groups:
         if g not in GROUPS:
@@ -77,9 +82,9 @@ def _specs(args: argparse.Namespace) -> list[RunSpec]:
 def _report(args: argparse.Namespace) -> dict[str, object]:
     from pathlib import Path
 
-    from tcfpp_core.experiment.cases import VARIANTS
-    from tcfpp_core.experiment.harness import read_rows
-    from tcfpp_core.experiment.report import (
+    from tools.experiment.cases import VARIANTS
+    from tools.experiment.harness import read_rows
+    from tools.experiment.report import (
         check_targets,
         plot_fig6,
         runs_markdown,
@@ -125,8 +130,7 @@ def run(args: argparse.Namespace) -> int:
     """Run, report or show status."""
     from pathlib import Path
 
-    from cli._io import print_json
-    from tcfpp_core.experiment.harness import pending_specs, read_rows, run_experiment
+    from tools.experiment.harness import pending_specs, read_rows, run_experiment
 
     out = Path(args.out)
     csv_path = out / "runs.csv"
@@ -160,7 +164,7 @@ def run(args: argparse.Namespace) -> int:
         if bar is None:
             return
         tc = next((r for r in rows if r.get("method") == "tcfpp"), {})
-        status = "error" if tc.get("error") else f"goal={tc.get('planned_reached_goal')}"
+        status = "error" if tc.get("error") else f"goal={tc.get('tracking_reached_goal')}"
         bar.set_postfix_str(f"{getattr(spec, 'key', '')} {status}")
         bar.update(1)
 
@@ -180,3 +184,26 @@ def run(args: argparse.Namespace) -> int:
     report = _report(args)
     print_json({"ran": ran, "total": len(specs), **report})
     return 0
+
+
+def print_json(obj: object) -> None:
+    """Pretty JSON on stdout."""
+    print(json.dumps(obj, indent=2))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Parse the arguments and run; bad input exits with code 2 and one line on stderr."""
+    from tcfpp_core.exceptions import TcfppError
+
+    parser = argparse.ArgumentParser(prog="python -m tools.experiment", description=__doc__)
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return run(args)
+    except TcfppError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

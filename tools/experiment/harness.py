@@ -20,8 +20,8 @@ from pathlib import Path
 from typing import Any
 
 from tcfpp_core.exceptions import InvalidOption
-from tcfpp_core.experiment.cases import RunSpec
-from tcfpp_core.experiment.run import CSV_FIELDS, run_spec
+from tools.experiment.cases import RunSpec
+from tools.experiment.run import CSV_FIELDS, run_spec
 
 __all__ = ["completed_keys", "pending_specs", "read_rows", "run_experiment"]
 

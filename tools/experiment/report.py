@@ -1,4 +1,4 @@
-"""Summaries of the experiment CSV: Table 2 beside the paper's, the issue's targets, Fig. 6.
+"""Summaries of the experiment CSV: Table 2 beside the paper's, the targets, Fig. 6.
 
 matplotlib is imported inside :func:`plot_fig6` only (the core never imports it at module
 level).
@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from tcfpp_core.experiment.cases import (
+from tools.experiment.cases import (
     GROUP_TITLES,
     GROUPS,
     METHOD_TITLES,
@@ -66,8 +66,9 @@ def group_means(
     """group -> method -> {L_path, N_co, N_cr (means), n (rows), reached (TCFPP goal count)}.
 
     Baseline means are over every finished run of the group. TCFPP means are over the runs
-    whose policy reached the goal only (a partial path's length and contact rates say
-    nothing about the planner's paths); ``n`` counts all TCFPP runs, ``reached`` those.
+    whose plan reached the goal by tracking only (a failed attempt's length and contact
+    rates say nothing about the planner's paths); ``n`` counts all TCFPP runs, ``reached``
+    those.
     """
     out: dict[str, dict[str, dict[str, Any]]] = {}
     ok = _ok(rows, variant)
@@ -78,12 +79,12 @@ def group_means(
             stats: dict[str, Any] = {"n": len(sel)}
             used = sel
             if method == "tcfpp":
-                used = [r for r in sel if _truthy(r.get("planned_reached_goal"))]
+                used = [r for r in sel if _reached(r)]
             for name in ("L_path", "N_co", "N_cr"):
                 vals = [v for v in (_f(r, name) for r in used) if v is not None]
                 stats[name] = sum(vals) / len(vals) if vals else None
             if method == "tcfpp":
-                stats["reached"] = sum(_truthy(r.get("planned_reached_goal")) for r in sel)
+                stats["reached"] = sum(_reached(r) for r in sel)
             stats["tracked"] = sum(_truthy(r.get("tracking_reached_goal")) for r in sel)
             out[group][method] = stats
     return out
@@ -140,96 +141,129 @@ def table3_markdown(rows: Sequence[dict[str, str]], group: str = "s2-dots") -> s
     return "\n".join(lines)
 
 
+TARGET_LENGTH_RATIO = 1.3
+"""TCFPP's plans may be at most this much longer than Dijkstra's on average [1]."""
+
+TARGET_GOAL_FRACTION = 0.9
+"""TCFPP's plans must reach the goal by tracking in at least this fraction of runs [1]."""
+
+
+def _reached(row: dict[str, str] | None) -> bool:
+    """The row's path reaches the goal by tracking (for TCFPP: a policy's plan does)."""
+    return row is not None and _truthy(row.get("tracking_reached_goal"))
+
+
 def check_targets(rows: Sequence[dict[str, str]], variant: str = "default") -> list[str]:
-    """The issue's four targets, each as a line ``PASS|FAIL|N/A: ...``."""
-    out = []
+    """The experiment's targets, each as a line ``PASS|FAIL|N/A: ...``.
+
+    Fewer cable–obstacle contacts than Dijkstra in each group, a length within
+    :data:`TARGET_LENGTH_RATIO` of Dijkstra's, no cable–robot contact in Scenario 1, and the
+    goal reached in :data:`TARGET_GOAL_FRACTION` of the runs. Every target but the last is
+    judged on the runs whose plan reached the goal by tracking.
+    """
     by_key = _by_key(rows, variant)
-    for group in GROUPS:
-        # Paired: both methods on the cases where the TCFPP policy reached the goal. A
-        # Dijkstra mean over every case would credit TCFPP with the contacts of cases it
-        # failed (on our Scenario 2 Dots, one failed case holds all of Dijkstra's contacts).
-        pairs = [
-            (_f(m["tcfpp"], "N_co"), _f(m["dijkstra"], "N_co"))
-            for m in by_key.values()
-            if "tcfpp" in m
-            and "dijkstra" in m
-            and m["tcfpp"].get("group") == group
-            and _truthy(m["tcfpp"].get("planned_reached_goal"))
-        ]
-        both = [(a, b) for a, b in pairs if a is not None and b is not None]
-        if not both:
-            out.append(f"N/A: {GROUP_TITLES[group]}: TCFPP N_co < Dijkstra N_co (no runs)")
-            continue
-        t_co = sum(a for a, _ in both) / len(both)
-        d_co = sum(b for _, b in both) / len(both)
-        # Rates are steps / time: the same step count can differ in the last bits (600 and
-        # 599.9999999999999 per minute), so "equal" allows a 1e-6 per-minute tolerance.
-        same = math.isclose(t_co, d_co, abs_tol=_RATE_TOL)
-        verdict = "PASS" if t_co < d_co and not same else "FAIL"
-        tie = ""
-        if same:
-            tie = ": a tie, neither has any contact" if d_co <= _RATE_TOL else ": a tie"
-        ties = [math.isclose(a, b, abs_tol=_RATE_TOL) for a, b in both]
-        equal = sum(ties)
-        fewer = sum(a < b and not tie for (a, b), tie in zip(both, ties, strict=True))
-        out.append(
-            f"{verdict}: {GROUP_TITLES[group]}: TCFPP N_co {t_co:.2f} < "
-            f"Dijkstra N_co {d_co:.2f} on the {len(both)} "
-            f"case{'s' if len(both) != 1 else ''} that reached the goal (fewer on {fewer}, "
-            f"equal on {equal}, more on {len(both) - fewer - equal}{tie})"
-        )
+    tc = [r for r in _ok(rows, variant) if r.get("method") == "tcfpp"]
+    out = [_contact_target(by_key, group) for group in GROUPS]
+    out += [line for line in (_length_target(by_key), _s1_cable_robot_target(tc)) if line]
+    if tc:
+        out.append(_goal_target(tc))
+    return out
+
+
+def _contact_target(by_key: dict[str, dict[str, dict[str, str]]], group: str) -> str:
+    # Paired: both methods on the cases where the TCFPP plan reached the goal. A Dijkstra
+    # mean over every case would credit TCFPP with the contacts of cases it failed.
+    pairs = [
+        (_f(m["tcfpp"], "N_co"), _f(m["dijkstra"], "N_co"))
+        for m in by_key.values()
+        if "tcfpp" in m
+        and "dijkstra" in m
+        and m["tcfpp"].get("group") == group
+        and _reached(m["tcfpp"])
+    ]
+    both = [(a, b) for a, b in pairs if a is not None and b is not None]
+    if not both:
+        return f"N/A: {GROUP_TITLES[group]}: TCFPP N_co < Dijkstra N_co (no runs)"
+    t_co = sum(a for a, _ in both) / len(both)
+    d_co = sum(b for _, b in both) / len(both)
+    # Rates are steps / time: the same step count can differ in the last bits (600 and
+    # 599.9999999999999 per minute), so "equal" allows a 1e-6 per-minute tolerance.
+    same = math.isclose(t_co, d_co, abs_tol=_RATE_TOL)
+    verdict = "PASS" if t_co < d_co and not same else "FAIL"
+    tie = ""
+    if same:
+        tie = ": a tie, neither has any contact" if d_co <= _RATE_TOL else ": a tie"
+    ties = [math.isclose(a, b, abs_tol=_RATE_TOL) for a, b in both]
+    equal = sum(ties)
+    fewer = sum(a < b and not t for (a, b), t in zip(both, ties, strict=True))
+    plural = "s" if len(both) != 1 else ""
+    return (
+        f"{verdict}: {GROUP_TITLES[group]}: TCFPP N_co {t_co:.2f} < "
+        f"Dijkstra N_co {d_co:.2f} on the {len(both)} case{plural} that reached the goal "
+        f"(fewer on {fewer}, equal on {equal}, more on {len(both) - fewer - equal}{tie})"
+    )
+
+
+def _length_target(by_key: dict[str, dict[str, dict[str, str]]]) -> str | None:
     ratios = []
     for methods in by_key.values():
         t_row, d_row = methods.get("tcfpp"), methods.get("dijkstra")
-        if not t_row or not d_row or not _truthy(t_row.get("planned_reached_goal")):
+        if not t_row or not d_row or not _reached(t_row):
             continue
         lt, ld = _f(t_row, "L_path"), _f(d_row, "L_path")
         if lt and ld:
             ratios.append(lt / ld)
-    if ratios:
-        mean_ratio = sum(ratios) / len(ratios)
-        out.append(
-            f"{'PASS' if mean_ratio <= 1.3 else 'FAIL'}: TCFPP path "
-            f"{100 * (mean_ratio - 1):+.1f}% longer than "
-            f"Dijkstra's on average over the {len(ratios)} cases that reached the goal "
-            "(target ≤ +30%)"
-        )
-    s1 = [
-        r
-        for r in _ok(rows, variant)
-        if r.get("method") == "tcfpp" and r.get("group", "").startswith("s1")
-    ]
-    if s1:
-        # The target is about planned paths: judged on the runs that reached the goal; the
-        # partial paths of failed runs are counted separately for transparency.
-        ok = [_f(r, "N_cr") for r in s1 if _truthy(r.get("planned_reached_goal"))]
-        ok_vals = [v for v in ok if v is not None]
-        every = [v for v in (_f(r, "N_cr") for r in s1) if v is not None]
-        bad = sum(1 for v in ok_vals if v > 0)
-        out.append(
-            f"{'PASS' if bad == 0 and ok_vals else 'FAIL'}: no N_cr for TCFPP in Scenario 1 "
-            f"({bad} of {len(ok_vals)} runs that reached the goal with N_cr > 0; "
-            f"{sum(1 for v in every if v > 0)} of {len(every)} counting failed runs' "
-            "partial paths)"
-        )
-    tc = [r for r in _ok(rows, variant) if r.get("method") == "tcfpp"]
-    if tc:
-        reached = sum(_truthy(r.get("planned_reached_goal")) for r in tc)
-        frac = reached / len(tc)
-        seeds = sorted({r.get("seed", "") for r in tc}, key=lambda s: (len(s), s))
-        per_seed = ""
-        if len(seeds) > 1:
-            counts = []
-            for seed in seeds:
-                sel = [r for r in tc if r.get("seed", "") == seed]
-                hit = sum(_truthy(r.get("planned_reached_goal")) for r in sel)
-                counts.append(f"seed {seed}: {hit}/{len(sel)}")
-            per_seed = "; " + ", ".join(counts)
-        out.append(
-            f"{'PASS' if frac >= 0.9 else 'FAIL'}: goal reached in {reached}/{len(tc)} "
-            f"TCFPP runs ({100 * frac:.0f}%, target ≥ 90%{per_seed})"
-        )
-    return out
+    if not ratios:
+        return None
+    mean_ratio = sum(ratios) / len(ratios)
+    return (
+        f"{'PASS' if mean_ratio <= TARGET_LENGTH_RATIO else 'FAIL'}: TCFPP path "
+        f"{100 * (mean_ratio - 1):+.1f}% longer than Dijkstra's on average over the "
+        f"{len(ratios)} cases that reached the goal "
+        f"(target ≤ {100 * (TARGET_LENGTH_RATIO - 1):+.0f}%)"
+    )
+
+
+def _s1_cable_robot_target(tc: list[dict[str, str]]) -> str | None:
+    s1 = [r for r in tc if r.get("group", "").startswith("s1")]
+    if not s1:
+        return None
+    # The target is about plans: judged on the runs that reached the goal; the attempts of
+    # failed runs are counted separately for transparency.
+    ok_vals = [v for v in (_f(r, "N_cr") for r in s1 if _reached(r)) if v is not None]
+    every = [v for v in (_f(r, "N_cr") for r in s1) if v is not None]
+    bad = sum(1 for v in ok_vals if v > 0)
+    return (
+        f"{'PASS' if bad == 0 and ok_vals else 'FAIL'}: no N_cr for TCFPP in Scenario 1 "
+        f"({bad} of {len(ok_vals)} runs that reached the goal with N_cr > 0; "
+        f"{sum(1 for v in every if v > 0)} of {len(every)} counting failed runs' attempts)"
+    )
+
+
+def _goal_target(tc: list[dict[str, str]]) -> str:
+    reached = sum(_reached(r) for r in tc)
+    frac = reached / len(tc)
+    seeds = sorted({r.get("seed", "") for r in tc}, key=lambda s: (len(s), s))
+    per_seed = ""
+    if len(seeds) > 1:
+        counts = []
+        for seed in seeds:
+            sel = [r for r in tc if r.get("seed", "") == seed]
+            counts.append(f"seed {seed}: {sum(_reached(r) for r in sel)}/{len(sel)}")
+        per_seed = "; " + ", ".join(counts)
+    final = sum(_truthy(r.get("final_reached_goal")) for r in tc)
+    return (
+        f"{'PASS' if frac >= TARGET_GOAL_FRACTION else 'FAIL'}: goal reached by tracking in "
+        f"{reached}/{len(tc)} TCFPP runs ({100 * frac:.0f}%, target "
+        f"≥ {100 * TARGET_GOAL_FRACTION:.0f}%{per_seed}); by the final policy's plan in "
+        f"{final}/{len(tc)}, by a snapshot's in {reached - min(final, reached)}"
+    )
+
+
+def _plan_cell(t: dict[str, str] | None) -> str:
+    if t is None:
+        return "–"
+    return "yes" if _reached(t) else "no"
 
 
 def _triple(row: dict[str, str] | None) -> str:
@@ -273,7 +307,7 @@ def runs_markdown(rows: Sequence[dict[str, str]], variant: str = "default") -> s
         cells = [
             first.get("map", ""),
             first.get("seed", ""),
-            "yes" if t and _truthy(t.get("planned_reached_goal")) else "no" if t else "–",
+            _plan_cell(t),
             cls or "–",
             *(_triple(m.get(method)) for method in METHODS),
             _cell(rate),

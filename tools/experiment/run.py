@@ -1,15 +1,16 @@
-"""One experiment run: reference path, TCFPP training and rollout, both baselines, metrics.
+"""One experiment run: the train-and-plan pipeline, both baselines, their tracked metrics.
 
-The baselines are given the h-signature of the TCFPP path (§6.3). When the trained policy
-does not reach the goal, its path's class says little, so the baselines get the reference
+TCFPP's row is exactly what a user's training job returns for the same problem, seed and
+settings (:func:`~tcfpp_core.learning.pipeline.train_and_plan` with the default
+:class:`~tcfpp_core.learning.pipeline.PipelineParams` but the budget and the variant's
+reward). The baselines are given the h-signature of the TCFPP plan (§6.3). When no
+policy's plan reaches the goal, its class says little, so the baselines get the reference
 path's signature instead; the rows say which (``signature_source``).
 """
 
 from __future__ import annotations
 
-import itertools
 import json
-import math
 import time
 import traceback
 from dataclasses import replace
@@ -17,9 +18,9 @@ from pathlib import Path
 from typing import Any
 
 from tcfpp_core._types import HSignature, Polyline
-from tcfpp_core.experiment.cases import RunSpec
+from tools.experiment.cases import RunSpec
 
-__all__ = ["CSV_FIELDS", "EXPERIMENT_GOAL_TOLERANCE", "run_spec"]
+__all__ = ["CSV_FIELDS", "pipeline_params", "run_spec"]
 
 CSV_FIELDS = (
     "key",
@@ -30,8 +31,9 @@ CSV_FIELDS = (
     "seed",
     "timesteps",
     "method",
-    "planned_reached_goal",
     "tracking_reached_goal",
+    "plan_source",
+    "final_reached_goal",
     "L_path",
     "N_co",
     "N_cr",
@@ -44,17 +46,20 @@ CSV_FIELDS = (
     "train_goal_rate",
     "error",
 )
-"""Columns of the results CSV (one row per run and method)."""
-
-
-def _length(path: Polyline) -> float:
-    return sum(math.dist(a, b) for a, b in itertools.pairwise(path))
+"""Columns of the results CSV (one row per run and method). ``tracking_reached_goal``:
+tracking the method's path reaches the goal; ``plan_source`` (TCFPP): the policy whose
+plan it is, ``none`` when no policy's plan reaches the goal (the row then tracks the final
+policy's attempt); ``final_reached_goal`` (TCFPP): the final policy's own plan reaches
+the goal by tracking."""
 
 
 def _metrics_row(problem: Any, path: Polyline) -> dict[str, Any]:
     from tcfpp_core.sim.evaluate import evaluate_path
 
-    m = evaluate_path(problem, path).metrics
+    return _row_of(evaluate_path(problem, path).metrics)
+
+
+def _row_of(m: Any) -> dict[str, Any]:
     return {
         "tracking_reached_goal": bool(m.reached_goal),
         "L_path": float(m.path_length),
@@ -64,19 +69,18 @@ def _metrics_row(problem: Any, path: Polyline) -> dict[str, Any]:
     }
 
 
-EXPERIMENT_GOAL_TOLERANCE = 0.5
-"""Goal tolerance [m] of the training environment in the experiment: the robot radius, i.e.
-the goal lies under the robot's disc. The simulator's default (0.25 m) is close to the
-0.2 m state grid, and in our first runs greedy policies that had found the route passed
-0.3–0.4 m from the goal and went on (see ``docs/results.md``). Tracking (the metrics)
-keeps the simulator's default; the planned path ends on the goal itself."""
-
-
-def _reward_for(spec: RunSpec) -> Any:
+def pipeline_params(spec: RunSpec) -> Any:
+    """The pipeline settings of a run: the defaults, the budget and the variant's reward."""
     from tcfpp_core.env.reward import RewardParams
+    from tcfpp_core.learning.params import DQNParams
+    from tcfpp_core.learning.pipeline import PipelineParams
 
-    over = spec.reward_overrides
-    return replace(RewardParams(), **over) if over else None
+    reward = replace(RewardParams(), **spec.reward_overrides)
+    return PipelineParams(
+        dqn=DQNParams(total_timesteps=spec.timesteps),
+        reward=reward,
+        use_reference=spec.use_reference,
+    )
 
 
 def run_spec(spec: RunSpec, out_dir: Path, policy_dir: Path) -> tuple[list[dict[str, Any]], dict]:
@@ -84,13 +88,8 @@ def run_spec(spec: RunSpec, out_dir: Path, policy_dir: Path) -> tuple[list[dict[
     ``out_dir/paths/<key>.json``). Errors become rows with ``error`` set, never raise."""
     from tcfpp_core.baselines.dijkstra import homotopic_dijkstra
     from tcfpp_core.baselines.voronoi import homotopic_voronoi
-    from tcfpp_core.homotopy.reference import compute_reference_path
-    from tcfpp_core.learning.guide import guide_path
-    from tcfpp_core.learning.params import DQNParams
-    from tcfpp_core.learning.rollout import plan_with_policy
-    from tcfpp_core.learning.train import train_policy
+    from tcfpp_core.learning.pipeline import train_and_plan
     from tcfpp_core.maps import load_problem
-    from tcfpp_core.sim.params import SimParams
 
     base = {
         "key": spec.key,
@@ -105,44 +104,25 @@ def run_spec(spec: RunSpec, out_dir: Path, policy_dir: Path) -> tuple[list[dict[
     try:
         problem = load_problem(spec.map_name)
         base["scenario"] = problem.scenario
-        ref = compute_reference_path(problem)
-        if not ref.feasible or ref.reference_path is None:
-            raise RuntimeError(f"no feasible reference path for {spec.map_name}")
-        ref_path: Polyline = guide_path(problem, ref.h_signature or (), ref.reference_path)
-        record["shortest_reference_path"] = [list(p) for p in ref.reference_path]
-        record["reference_path"] = [list(p) for p in ref_path]
-        record["reference_h_signature"] = list(ref.h_signature or ())
-        reward = _reward_for(spec)
-        sim = SimParams(goal_tolerance=EXPERIMENT_GOAL_TOLERANCE)
-        params = DQNParams(total_timesteps=spec.timesteps)
         t0 = time.monotonic()
-        outcome = train_policy(
+        plan = train_and_plan(
             problem,
-            ref_path,
-            params,
+            pipeline_params(spec),
             seed=spec.seed,
-            reward=reward,
-            sim=sim,
-            use_reference=spec.use_reference,
             out_path=policy_dir / f"{spec.key}.zip",
             progress_interval_s=5.0,
         )
         train_s = time.monotonic() - t0
-        assert outcome.policy_path is not None
-        planned = plan_with_policy(
-            outcome.policy_path,
-            problem,
-            ref_path,
-            reward=reward,
-            sim=sim,
-            use_reference=spec.use_reference,
-        )
+        assert plan.progress is not None
+        record["shortest_reference_path"] = [list(p) for p in plan.reference.reference_path or ()]
+        record["reference_path"] = [list(p) for p in plan.training_path]
+        record["reference_h_signature"] = list(plan.reference.h_signature or ())
         sig: HSignature
-        if planned.reached_goal:
-            sig, source = planned.h_signature, "tcfpp"
+        if plan.reached_goal:
+            sig, source = plan.plan_h_signature, "tcfpp"
         else:
-            sig, source = tuple(ref.h_signature or ()), "reference"
-        paths: dict[str, Polyline] = {"tcfpp": planned.path}
+            sig, source = tuple(plan.reference.h_signature or ()), "reference"
+        paths: dict[str, Polyline] = {"tcfpp": plan.planned_path}
         errors: dict[str, str] = {}
         for name, fn in (("dijkstra", homotopic_dijkstra), ("voronoi", homotopic_voronoi)):
             try:
@@ -154,14 +134,17 @@ def run_spec(spec: RunSpec, out_dir: Path, policy_dir: Path) -> tuple[list[dict[
             row["signature_source"] = source
             if method == "tcfpp":
                 row.update(
-                    planned_reached_goal=planned.reached_goal,
+                    _row_of(plan.metrics),
+                    plan_source=plan.plan_source,
+                    final_reached_goal=plan.tried[0].reaches_goal,
                     train_s=round(train_s, 2),
-                    steps_per_s=round(outcome.progress.steps_per_s, 1),
-                    train_episodes=outcome.progress.episodes,
-                    train_goal_rate=outcome.progress.goal_reached_rate,
-                    h_signature=json.dumps(list(planned.h_signature)),
+                    steps_per_s=round(plan.progress.steps_per_s, 1),
+                    train_episodes=plan.progress.episodes,
+                    train_goal_rate=plan.progress.goal_reached_rate,
+                    h_signature=json.dumps(list(plan.plan_h_signature)),
                 )
-            if method in paths:
+                record["paths"][method] = [list(p) for p in paths[method]]
+            elif method in paths:
                 try:
                     row.update(_metrics_row(problem, paths[method]))
                 except Exception as exc:
@@ -172,7 +155,8 @@ def run_spec(spec: RunSpec, out_dir: Path, policy_dir: Path) -> tuple[list[dict[
             rows.append(row)
         record["signature"] = list(sig)
         record["signature_source"] = source
-        record["planned_reached_goal"] = planned.reached_goal
+        record["plan_source"] = plan.plan_source
+        record["tracking_reached_goal"] = plan.reached_goal
     except Exception as exc:
         detail = traceback.format_exception_only(type(exc), exc)[-1].strip()
         rows = [dict(base, method=m, error=detail) for m in ("dijkstra", "voronoi", "tcfpp")]
