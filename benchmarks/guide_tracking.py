@@ -16,7 +16,6 @@ whether a policy that follows the path closely can reach the goal at all.
 from __future__ import annotations
 
 import argparse
-import itertools
 import math
 import time
 from collections.abc import Sequence
@@ -27,13 +26,13 @@ from tcfpp_core._types import Point
 from tcfpp_core.env import TetheredRobotEnv
 from tcfpp_core.experiment.cases import GROUPS
 from tcfpp_core.experiment.run import EXPERIMENT_GOAL_TOLERANCE
+from tcfpp_core.geometry.clearance import path_clearance
+from tcfpp_core.geometry.polyline import path_length, resample_polyline
 from tcfpp_core.homotopy import compute_reference_path
-from tcfpp_core.homotopy.clearance import path_clearance
 from tcfpp_core.learning.guide import guide_path
 from tcfpp_core.maps import load_problem
 from tcfpp_core.problem import Problem
 from tcfpp_core.sim.params import SimParams
-from tcfpp_core.sim.paths import resample_polyline
 
 LOOKAHEAD = 0.6
 """Distance [m] of the heading target ahead on the path."""
@@ -64,10 +63,6 @@ def drive(problem: Problem, path: Sequence[Point]) -> tuple[str, float, int]:
             return end, total, int(info["step"])
 
 
-def _length(path: Sequence[Point]) -> float:
-    return sum(math.dist(a, b) for a, b in itertools.pairwise(path))
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--maps", nargs="+", default=[m for ms in GROUPS.values() for m in ms])
@@ -89,9 +84,8 @@ def main() -> None:
             end, ret, steps = drive(p, path)
             reached[kind] += end == "goal"
             clr = path_clearance(p.map, path) - p.robot.radius
-            print(
-                f"{name:14} {kind:8} {_length(path):7.2f} {clr:6.2f} {end:>6} {ret:8.1f} {steps:5d}"
-            )
+            length = path_length(path)
+            print(f"{name:14} {kind:8} {length:7.2f} {clr:6.2f} {end:>6} {ret:8.1f} {steps:5d}")
     n = len(args.maps)
     print(
         f"goal reached: shortest {reached['shortest']}/{n}, guide {reached['guide']}/{n} "

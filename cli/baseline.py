@@ -8,7 +8,6 @@ pure-pursuit tracking.
 from __future__ import annotations
 
 import argparse
-import itertools
 import json
 
 
@@ -26,10 +25,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Plan and print JSON."""
-    import math
-
     from cli._io import print_json, read_problem
     from tcfpp_core.exceptions import InfeasibleGoal, InvalidOption
+    from tcfpp_core.geometry.polyline import path_length
 
     problem = read_problem(args.problem)
     if args.h_signature is None:
@@ -58,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
         "method": args.method,
         "h_signature": sig,
         "path": [list(p) for p in path],
-        "length": sum(math.dist(a, b) for a, b in itertools.pairwise(path)),
+        "length": path_length(path),
     }
     if not args.no_metrics:
         from tcfpp_core.sim.evaluate import evaluate_path

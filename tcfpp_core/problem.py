@@ -30,6 +30,7 @@ from shapely.geometry import Polygon as ShapelyPolygon
 
 from tcfpp_core._types import Point, Polyline
 from tcfpp_core.exceptions import InvalidProblem
+from tcfpp_core.geometry.polyline import path_length
 
 __all__ = [
     "DEFAULT_ROBOT_RADIUS",
@@ -190,8 +191,7 @@ class Cable:
 
     def deployed_length(self, robot: Point) -> float:
         """Length [m] of :meth:`polyline`."""
-        pts = self.polyline(robot)
-        return sum(math.dist(a, b) for a, b in itertools.pairwise(pts))
+        return path_length(self.polyline(robot))
 
 
 @dataclass(frozen=True)
@@ -418,7 +418,7 @@ def _parse_cable(value: object, wmap: WorldMap, start: Pose, radius: float) -> C
             else ("the straight cable from the base to the start")
         )
         raise InvalidProblem(f"{detail} crosses obstacle {k + 1}", where)
-    deployed = sum(math.dist(a, b) for a, b in itertools.pairwise(pts))
+    deployed = path_length(pts)
     if deployed > length * (1.0 + 1e-9) + ENDPOINT_TOLERANCE:
         raise InvalidProblem(
             f"the deployed cable is {deployed:.3f} m long, more than cable.length {length:g} m",

@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from cli.main import main
 from tcfpp_core.exceptions import InvalidOption, InvalidProblem, NoPath
-from tcfpp_core.homotopy.clearance import path_clearance
+from tcfpp_core.geometry.clearance import path_clearance
 from tcfpp_core.homotopy.reference import (
     HomotopyParams,
     ReferencePathResult,

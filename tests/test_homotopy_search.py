@@ -10,7 +10,7 @@ import pytest
 import shapely
 
 from tcfpp_core.exceptions import NoPath
-from tcfpp_core.homotopy.clearance import path_clearance
+from tcfpp_core.geometry.clearance import path_clearance
 from tcfpp_core.homotopy.hsearch import enumerate_classes, shortest_path_in_class
 from tcfpp_core.homotopy.signature import h_signature
 from tcfpp_core.homotopy.visibility import circumradius, inflate_obstacle, visibility_graph

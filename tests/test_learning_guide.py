@@ -7,11 +7,10 @@ import math
 
 import pytest
 
-from tcfpp_core.baselines._geometry import clearance_field, clearances
 from tcfpp_core.baselines.dijkstra import DijkstraParams
 from tcfpp_core.exceptions import InvalidOption
+from tcfpp_core.geometry.clearance import clearance_field, path_clearance
 from tcfpp_core.homotopy import compute_reference_path, h_signature
-from tcfpp_core.homotopy.clearance import path_clearance
 from tcfpp_core.learning.guide import GuideParams, guide_path
 from tcfpp_core.maps import load_problem
 from tcfpp_core.problem import Problem, problem_from_dict
@@ -67,11 +66,11 @@ def test_guide_keeps_the_margin_where_there_is_room() -> None:
     assert guide[0] == pytest.approx(p.start.xy) and guide[-1] == pytest.approx(p.goal.xy)
     assert h_signature(guide, p.map.anchors) == ref.h_signature
     # away from the ends (which may sit closer), the guide keeps most of the margin
-    field = clearance_field(p)
+    field = clearance_field(p.map)
     pts = resample_polyline(guide, 0.1)
     ends = [p.start.xy, p.goal.xy]
     middle = [q for q in pts if min(math.dist(q, e) for e in ends) > 1.5]
-    assert float(clearances(field, middle).min()) >= R + 0.8 * margin
+    assert float(field.points(middle).min()) >= R + 0.8 * margin
     # at a modest cost in length
     assert _length(ref.reference_path) < _length(guide) < 1.15 * _length(ref.reference_path)
 

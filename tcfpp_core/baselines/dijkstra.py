@@ -3,10 +3,12 @@
 The shortest path of a given h-signature on an 8-connected grid of the inflated map: a
 grid vertex is free when the robot disc (grown by ``margin``, 0 by default) clears every
 obstacle and wall; diagonal moves need both orthogonal neighbours free (no corner cutting).
-The search runs on the H-augmented graph (``_hsearch``). The grid path is then shortened by
+The search runs on the H-augmented graph, and the grid path is then shortened by
 line-of-sight string pulling that keeps the class and the inflated clearance, which
 removes the 8-connectivity staircase, so the result is (to within about one grid cell)
-the shortest path of the class that keeps ``radius + margin`` from the obstacles.
+the shortest path of the class that keeps ``radius + margin`` from the obstacles. The
+search itself is :func:`tcfpp_core.homotopy.hgrid.grid_path_in_class`; this module holds
+the baseline's parameters.
 """
 
 from __future__ import annotations
@@ -14,24 +16,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
-from tcfpp_core._types import HSignature, Point, Polyline
-from tcfpp_core.baselines._geometry import (
-    clearance_field,
-    clearances,
-    segment_clearance,
-    segment_letters,
-    shorten_in_class,
-)
-from tcfpp_core.baselines._hsearch import Adjacency, h_augmented_shortest_path
-from tcfpp_core.exceptions import InvalidOption, NoPath
-from tcfpp_core.homotopy.signature import segment_words
+from tcfpp_core._types import HSignature, Polyline
+from tcfpp_core.exceptions import InvalidOption
+from tcfpp_core.homotopy.hgrid import grid_path_in_class
 from tcfpp_core.problem import Problem
 
-__all__ = ["DijkstraParams", "check_signature", "homotopic_dijkstra"]
-
-_STEPS = ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1))
+__all__ = ["DijkstraParams", "homotopic_dijkstra"]
 
 
 @dataclass(frozen=True)
@@ -70,51 +60,6 @@ class DijkstraParams:
             raise InvalidOption("must be in [0, 1000]", "dijkstra.preferred_weight")
 
 
-def _check_signature(h_signature: object) -> HSignature:
-    if isinstance(h_signature, str | bytes) or not hasattr(h_signature, "__iter__"):
-        raise InvalidOption("must be a list of signed obstacle ids", "h_signature")
-    out = []
-    for i, v in enumerate(h_signature):  # type: ignore[attr-defined]
-        if isinstance(v, bool) or not isinstance(v, int | np.integer) or v == 0:
-            raise InvalidOption("must be a non-zero integer", f"h_signature[{i}]")
-        out.append(int(v))
-    return tuple(out)
-
-
-def check_signature(problem: Problem, h_signature: object) -> HSignature:
-    """Validate a signature against the problem's obstacles (``InvalidOption`` otherwise)."""
-    sig = _check_signature(h_signature)
-    n = len(problem.map.obstacles)
-    for i, v in enumerate(sig):
-        if abs(v) > n:
-            raise InvalidOption(
-                f"obstacle {abs(v)} does not exist (the map has {n})", f"h_signature[{i}]"
-            )
-    return sig
-
-
-def _grid_edges(free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Directed 8-connected edges ``(u, v)`` between free cells, flat indices ``iy*nx+ix``.
-
-    A diagonal edge also needs both orthogonal neighbours free (no corner cutting).
-    """
-    ny, nx = free.shape
-    idx = np.arange(nx * ny).reshape(ny, nx)
-    us: list[np.ndarray] = []
-    vs: list[np.ndarray] = []
-    for dx, dy in _STEPS:
-        ys = slice(max(0, -dy), ny - max(0, dy))
-        xs = slice(max(0, -dx), nx - max(0, dx))
-        yt = slice(max(0, dy), ny - max(0, -dy))
-        xt = slice(max(0, dx), nx - max(0, -dx))
-        ok = free[ys, xs] & free[yt, xt]
-        if dx and dy:
-            ok &= free[ys, xt] & free[yt, xs]
-        us.append(idx[ys, xs][ok])
-        vs.append(idx[yt, xt][ok])
-    return np.concatenate(us), np.concatenate(vs)
-
-
 def homotopic_dijkstra(
     problem: Problem,
     h_signature: HSignature | list[int],
@@ -126,68 +71,15 @@ def homotopic_dijkstra(
         InvalidOption: a malformed signature or one naming a missing obstacle.
         NoPath: no free path of that class on the grid.
     """
-    sig = check_signature(problem, h_signature)
-    r = problem.robot.radius
-    need = r + params.margin
-    res = params.resolution
-    field = clearance_field(problem)
-    anchors = problem.map.anchors
-    nx = max(1, math.floor(problem.map.width / res))
-    ny = max(1, math.floor(problem.map.height / res))
-    gx = (np.arange(nx) + 0.5) * (problem.map.width / nx)
-    gy = (np.arange(ny) + 0.5) * (problem.map.height / ny)
-    px, py = np.meshgrid(gx, gy)  # [iy, ix]
-    flat = np.column_stack([px.ravel(), py.ravel()])
-    clear = clearances(field, [tuple(p) for p in flat])
-    free = (clear >= need).reshape(ny, nx)
-    n = nx * ny
-    coords: list[Point] = [(float(x), float(y)) for x, y in flat]
-    adj: Adjacency = [[] for _ in range(n + 2)]
-    us, vs = _grid_edges(free)
-    words = segment_words(flat[us], flat[vs], anchors)
-    lengths = np.hypot(*(flat[vs] - flat[us]).T)
-    if params.preferred_margin > 0:
-        short = np.clip(1.0 - (clear - need) / params.preferred_margin, 0.0, 1.0)
-        factor = 1.0 + params.preferred_weight * short**2
-        lengths = lengths * 0.5 * (factor[us] + factor[vs])
-    for u, v, w, word in zip(us.tolist(), vs.tolist(), lengths.tolist(), words, strict=True):
-        adj[u].append((v, w, word))
-    s, g = n, n + 1
-    start, goal = problem.start.xy, problem.goal.xy
-    coords += [start, goal]
-    free_idx = np.flatnonzero(free.ravel())
-    if free_idx.size == 0:
-        raise NoPath("no free grid cell: the map is too tight for the robot", "map")
-    for end, is_start in ((start, True), (goal, False)):
-        d = np.hypot(flat[free_idx, 0] - end[0], flat[free_idx, 1] - end[1])
-        order = free_idx[np.argsort(d)]
-        dsorted = np.sort(d)
-        linked = 0
-        for v, dv in zip(order, dsorted, strict=True):
-            if dv > 2.5 * res and linked:
-                break
-            if dv > 1.0:
-                break
-            v = int(v)
-            # The end point itself is only guaranteed r of clearance (problem validation).
-            if segment_clearance(field, end, coords[v]) < r - 1e-9:
-                continue
-            w = float(dv)
-            if is_start:
-                adj[s].append((v, w, segment_letters(end, coords[v], anchors)))
-            else:
-                adj[v].append((g, w, segment_letters(coords[v], end, anchors)))
-            linked += 1
-        if not linked:
-            what = "start" if is_start else "goal"
-            raise NoPath(f"the {what} does not connect to the free grid", what)
-    if math.dist(start, goal) < 1e-12 and not sig:
-        return (start, goal)
-    # A direct start->goal edge, in case both ends lie within one cell of each other.
-    if segment_clearance(field, start, goal) >= need:
-        adj[s].append((g, math.dist(start, goal), segment_letters(start, goal, anchors)))
-    walk = h_augmented_shortest_path(coords, adj, s, g, sig)
-    path = [coords[v] for v in walk]
-    if params.shorten:
-        return shorten_in_class(field, path, anchors, need + params.preferred_margin)
-    return tuple(path)
+    return grid_path_in_class(
+        problem.map,
+        problem.robot.radius,
+        problem.start.xy,
+        problem.goal.xy,
+        h_signature,
+        resolution=params.resolution,
+        margin=params.margin,
+        preferred_margin=params.preferred_margin,
+        preferred_weight=params.preferred_weight,
+        shorten=params.shorten,
+    )

@@ -6,9 +6,9 @@ midway between neighbouring obstacles, approximating the generalised Voronoi dia
 (maximum clearance). A ridge is kept when both its ends lie in the map and the whole ridge
 clears obstacles and walls by the robot radius plus ``margin``. The start and the goal are
 joined to the ``connect_k`` nearest roadmap vertices they see with that clearance. The
-H-augmented search (``_hsearch``) then returns the shortest roadmap path of the requested
-h-signature. The path is not shortened: keeping away from obstacles is the point of this
-baseline.
+H-augmented search (:func:`~tcfpp_core.homotopy.hsearch.h_augmented_shortest_path`) then
+returns the shortest roadmap path of the requested h-signature. The path is not
+shortened: keeping away from obstacles is the point of this baseline.
 """
 
 from __future__ import annotations
@@ -20,10 +20,10 @@ import numpy as np
 import shapely
 
 from tcfpp_core._types import HSignature, Point, Polyline
-from tcfpp_core.baselines._geometry import clearance_field, segment_clearance, segment_letters
-from tcfpp_core.baselines._hsearch import Adjacency, h_augmented_shortest_path
-from tcfpp_core.baselines.dijkstra import check_signature
 from tcfpp_core.exceptions import InvalidOption, NoPath
+from tcfpp_core.geometry.clearance import clearance_field
+from tcfpp_core.homotopy.hsearch import Adjacency, h_augmented_shortest_path
+from tcfpp_core.homotopy.signature import check_signature, segment_word
 from tcfpp_core.problem import Problem
 
 __all__ = ["VoronoiParams", "homotopic_voronoi", "voronoi_roadmap"]
@@ -72,13 +72,13 @@ def voronoi_roadmap(
     """The pruned roadmap: vertex coordinates [m] and undirected edges (vertex pairs)."""
     from scipy.spatial import Voronoi
 
-    field = clearance_field(problem)
+    field = clearance_field(problem.map)
     need = problem.robot.radius + params.margin
     vor = Voronoi(_boundary_samples(problem, params.spacing))
     verts = vor.vertices
     w, h = problem.map.width, problem.map.height
     inside = (verts[:, 0] > 0) & (verts[:, 0] < w) & (verts[:, 1] > 0) & (verts[:, 1] < h)
-    vclear = np.asarray(shapely.distance(field, shapely.points(verts)))
+    vclear = field.points(verts)
     ok_vertex = inside & (vclear >= need)
     remap: dict[int, int] = {}
     coords: list[Point] = []
@@ -87,7 +87,7 @@ def voronoi_roadmap(
         if a < 0 or b < 0 or not (ok_vertex[a] and ok_vertex[b]):
             continue
         pa, pb = (float(verts[a, 0]), float(verts[a, 1])), (float(verts[b, 0]), float(verts[b, 1]))
-        if segment_clearance(field, pa, pb) < need:
+        if field.segment(pa, pb) < need:
             continue
         for v, p in ((a, pa), (b, pb)):
             if v not in remap:
@@ -110,8 +110,8 @@ def homotopic_voronoi(
         InvalidOption: a malformed signature or one naming a missing obstacle.
         NoPath: the roadmap holds no path of that class.
     """
-    sig = check_signature(problem, h_signature)
-    field = clearance_field(problem)
+    sig = check_signature(h_signature, len(problem.map.obstacles))
+    field = clearance_field(problem.map)
     anchors = problem.map.anchors
     coords, edges = voronoi_roadmap(problem, params)
     if not coords:
@@ -121,9 +121,9 @@ def homotopic_voronoi(
     for a, b in edges:
         pa, pb = coords[a], coords[b]
         w = math.dist(pa, pb)
-        la = segment_letters(pa, pb, anchors)
+        la = segment_word(pa, pb, anchors)
         adj[a].append((b, w, la))
-        adj[b].append((a, w, segment_letters(pb, pa, anchors)))
+        adj[b].append((a, w, segment_word(pb, pa, anchors)))
     s, g = n, n + 1
     start, goal = problem.start.xy, problem.goal.xy
     arr = np.asarray(coords)
@@ -133,12 +133,12 @@ def homotopic_voronoi(
         linked = 0
         for v in np.argsort(d):
             v = int(v)
-            if segment_clearance(field, end, coords[v]) < r - 1e-9:
+            if field.segment(end, coords[v]) < r - 1e-9:
                 continue
             if is_start:
-                adj[s].append((v, float(d[v]), segment_letters(end, coords[v], anchors)))
+                adj[s].append((v, float(d[v]), segment_word(end, coords[v], anchors)))
             else:
-                adj[v].append((g, float(d[v]), segment_letters(coords[v], end, anchors)))
+                adj[v].append((g, float(d[v]), segment_word(coords[v], end, anchors)))
             linked += 1
             if linked >= params.connect_k:
                 break

@@ -7,9 +7,7 @@ path's signature instead; the rows say which (``signature_source``).
 
 from __future__ import annotations
 
-import itertools
 import json
-import math
 import time
 import traceback
 from dataclasses import replace
@@ -45,10 +43,6 @@ CSV_FIELDS = (
     "error",
 )
 """Columns of the results CSV (one row per run and method)."""
-
-
-def _length(path: Polyline) -> float:
-    return sum(math.dist(a, b) for a, b in itertools.pairwise(path))
 
 
 def _metrics_row(problem: Any, path: Polyline) -> dict[str, Any]:

@@ -3,6 +3,8 @@
 * :mod:`~tcfpp_core.homotopy.signature`: the h-signature convention and its algebra;
 * :mod:`~tcfpp_core.homotopy.visibility`: configuration-space visibility graphs (cached);
 * :mod:`~tcfpp_core.homotopy.hsearch`: the default, complete class enumeration;
+* :mod:`~tcfpp_core.homotopy.hgrid`: one class on a grid of the inflated map, with a soft
+  clearance cost (the training guide, the Homotopic Dijkstra baseline);
 * :mod:`~tcfpp_core.homotopy.yen`: the paper's Algorithm 1 (imports networkx; not
   imported here);
 * :mod:`~tcfpp_core.homotopy.reference`: Algorithm 2, the reference path.

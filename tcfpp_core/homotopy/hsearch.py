@@ -14,20 +14,32 @@ yielded, because states are pruned only when ``g + |v - goal| > B`` (a lower bou
 any completion). Transitions that are not taut (the path does not wrap the obstacle
 corner it turns at) are skipped: the tightened path is shorter, in the same class and
 in the graph, so no class's shortest path is lost (Lozano-Pérez & Wesley 1979).
+
+One class on any graph. :func:`h_augmented_shortest_path` runs the same search for a
+single target class on a graph given as an adjacency list with precomputed edge words
+(the grid of :mod:`tcfpp_core.homotopy.hgrid`, the Voronoi roadmap of the baselines), in
+the manner of Kim et al. (2014): Dijkstra's algorithm with the straight-line distance to
+the goal as A* heuristic, consistent with Euclidean (or longer) edge weights, so the path
+returned is the shortest one Dijkstra returns, after fewer expansions. It has no bound
+and no tautness test; instead, to keep the lift finite, words longer than the target
+plus ``max_extra`` letters are not expanded (a shortest path of the target class seldom
+winds that far from its final word), so it is bounded, not complete.
 """
 
 from __future__ import annotations
 
 import heapq
+import itertools
 import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
+from typing import TypeAlias
 
 import numpy as np
 
 from tcfpp_core._types import HSignature, Point, Polyline
 from tcfpp_core.exceptions import NoPath
-from tcfpp_core.homotopy.signature import invert, segment_words
+from tcfpp_core.homotopy.signature import concat_words, invert, segment_words
 from tcfpp_core.homotopy.visibility import (
     DEFAULT_QUAD_SEGS,
     Edge,
@@ -39,9 +51,12 @@ from tcfpp_core.problem import WorldMap
 
 __all__ = [
     "DEFAULT_MAX_EXPANSIONS",
+    "DEFAULT_MAX_EXTRA",
+    "Adjacency",
     "ClassEnumerator",
     "ClassPath",
     "enumerate_classes",
+    "h_augmented_shortest_path",
     "shortest_path_in_class",
 ]
 
@@ -49,7 +64,13 @@ DEFAULT_MAX_EXPANSIONS = 100_000
 """Search budget: most (vertex, signature) states expanded by one enumeration (about
 20 000 expansions per second on one core, so a worst case of a few seconds)."""
 
+DEFAULT_MAX_EXTRA = 8
+"""Letters a partial word may exceed the target by in :func:`h_augmented_shortest_path`."""
+
 _TAUT_TOL = 1e-9
+
+Adjacency: TypeAlias = list[list[tuple[int, float, HSignature]]]
+"""``adj[u]`` lists ``(v, length [m], letters crossed going u -> v)``."""
 
 
 @dataclass(frozen=True)
@@ -67,17 +88,18 @@ class ClassPath:
     length: float
 
 
-def _join(h: HSignature, w: HSignature) -> HSignature:
-    """``h ◇ w`` for reduced words (only the junction cancels)."""
-    if not w:
-        return h
-    lh, lw = len(h), len(w)
-    i = 0
-    while i < lh and i < lw and h[lh - 1 - i] == -w[i]:
-        i += 1
-    if i == 0:
-        return h + w
-    return h[: lh - i] + w[i:]
+_Record: TypeAlias = tuple[int, "_Record | None"]
+"""A search node's back-pointer chain: ``(vertex, record of its parent or None)``."""
+
+
+def _unwind(record: _Record | None) -> list[int]:
+    """The vertices of the walk ending at ``record``, first to last."""
+    out: list[int] = []
+    while record is not None:
+        out.append(record[0])
+        record = record[1]
+    out.reverse()
+    return out
 
 
 class ClassEnumerator(Iterator[ClassPath]):
@@ -161,7 +183,7 @@ class ClassEnumerator(Iterator[ClassPath]):
                 int,
                 HSignature,
                 tuple[float, float] | None,
-                tuple[object, ...] | None,
+                _Record | None,
             ]
         ] = []
         h0 = ts.lead_word
@@ -186,17 +208,9 @@ class ClassEnumerator(Iterator[ClassPath]):
         extra = self._extra.get(node)
         return [*self._adj[node], *extra] if extra else self._adj[node]
 
-    def _path(self, record: tuple[object, ...] | None) -> list[Point]:
-        pts: list[Point] = []
-        while record is not None:
-            node = record[0]
-            assert isinstance(node, int)
-            p = self._pts[node]
-            pts.append((float(p[0]), float(p[1])))
-            parent = record[1]
-            record = parent if isinstance(parent, tuple) else None
-        pts.reverse()
-        return pts
+    def _path(self, record: _Record) -> list[Point]:
+        pts = self._pts
+        return [(float(pts[v][0]), float(pts[v][1])) for v in _unwind(record)]
 
     def __iter__(self) -> ClassEnumerator:
         return self
@@ -243,7 +257,7 @@ class ClassEnumerator(Iterator[ClassPath]):
                 f2 = g2 + hh[v]
                 if f2 > bound:
                     continue
-                h2 = _join(h, w)
+                h2 = concat_words(h, w)
                 if (v, h2) in closed:
                     continue
                 self._counter += 1
@@ -251,13 +265,13 @@ class ClassEnumerator(Iterator[ClassPath]):
             if node == t_node:
                 length = g + self._legs
                 if not self.with_paths:
-                    return ClassPath(_join(h, self._tail), (), length)
+                    return ClassPath(concat_words(h, self._tail), (), length)
                 pts = self._path(record)
                 if self._start.entry != self._start.point:
                     pts.insert(0, self._start.point)
                 if self._goal.entry != self._goal.point:
                     pts.append(self._goal.point)
-                return ClassPath(_join(h, self._tail), tuple(pts), length)
+                return ClassPath(concat_words(h, self._tail), tuple(pts), length)
         raise StopIteration
 
 
@@ -328,3 +342,68 @@ def shortest_path_in_class(
             return cp.path
     why = "the search budget ran out" if it.budget_exhausted else f"within {bound:g} m"
     raise NoPath(f"no path of class {list(target)} found ({why})", "h_signature")
+
+
+def h_augmented_shortest_path(
+    coords: Sequence[Point],
+    adj: Adjacency,
+    source: int,
+    target: int,
+    signature: HSignature,
+    *,
+    max_extra: int = DEFAULT_MAX_EXTRA,
+    max_states: int = 3_000_000,
+) -> list[int]:
+    """Vertices of the shortest ``source -> target`` walk whose h-signature is ``signature``.
+
+    Args:
+        coords: vertex coordinates [m] (for the heuristic).
+        adj: the graph; edge weights at least the Euclidean length.
+        source: first vertex.
+        target: last vertex.
+        signature: the reduced target word.
+        max_extra: letters a partial word may exceed the target by (see the module doc).
+        max_states: search budget, in expanded states.
+
+    Raises:
+        NoPath: no walk of that class exists in the (bounded) lift.
+    """
+    goal = coords[target]
+    want = tuple(signature)
+    cap = len(want) + max_extra
+
+    def h(v: int) -> float:
+        p = coords[v]
+        return math.hypot(p[0] - goal[0], p[1] - goal[1])
+
+    best: dict[tuple[int, HSignature], float] = {(source, ()): 0.0}
+    # The counter breaks ties so that the heap never compares states; equal keys pop in
+    # push order (first found first).
+    tie = itertools.count()
+    # heap entries: (f, tie, g, vertex, word, parent record)
+    heap: list[tuple[float, int, float, int, HSignature, _Record | None]] = [
+        (h(source), next(tie), 0.0, source, (), None)
+    ]
+    done: set[tuple[int, HSignature]] = set()
+    push, pop = heapq.heappush, heapq.heappop
+    while heap:
+        _, _, g, u, word, parent = pop(heap)
+        state = (u, word)
+        if state in done:
+            continue
+        done.add(state)
+        record = (u, parent)
+        if u == target and word == want:
+            return _unwind(record)
+        if len(done) > max_states:
+            break
+        for v, w, letters in adj[u]:
+            nword = concat_words(word, letters)
+            if len(nword) > cap:
+                continue
+            nstate = (v, nword)
+            ng = g + w
+            if ng < best.get(nstate, math.inf) - 1e-12:
+                best[nstate] = ng
+                push(heap, (ng + h(v), next(tie), ng, v, nword, record))
+    raise NoPath(f"no path with h-signature {list(want)} on the search graph", "h_signature")

@@ -32,13 +32,13 @@ robot's path is also a cable path), so each cable look-up has a finite bound too
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import math
 from dataclasses import dataclass, field
 from typing import Any
 
 from tcfpp_core._types import HSignature, Point, Polyline
 from tcfpp_core.exceptions import InvalidOption, NoPath
+from tcfpp_core.geometry.polyline import path_length
 from tcfpp_core.homotopy.defaults import DEFAULT_GRID_RESOLUTION, DEFAULT_K
 from tcfpp_core.homotopy.hsearch import (
     DEFAULT_MAX_EXPANSIONS,
@@ -382,13 +382,13 @@ def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
     taut_known: float | None
     try:
         taut_path = shortest_path_in_class(wmap, 0.0, base, start, h_c, max_expansions=budget)
-        taut = sum(math.dist(a, b) for a, b in itertools.pairwise(taut_path))
+        taut = path_length(taut_path)
         taut_known = taut
     except NoPath:
         # Only when the budget ran out (the cable itself realises its class). The deployed
         # length is an upper bound on the taut one, and every bound below stays valid
         # (only wider) with an upper bound in place of T.
-        taut = sum(math.dist(a, b) for a, b in itertools.pairwise(cable))
+        taut = path_length(cable)
         taut_known = None
     length = problem.cable.length
     bound = taut + length + params.bound_margin
@@ -468,14 +468,14 @@ def _yen(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
     d1 = enum_all_h_signatures(wmap, radius, start, goal, **kw)  # Algorithm 2, line 2
     d2 = enum_all_h_signatures(wmap, radius, base, goal, **kw)  # line 3
     rows = sorted(  # lines 4-8
-        ((h, p, sum(math.dist(a, b) for a, b in itertools.pairwise(p))) for h, p in d1.items()),
+        ((h, p, path_length(p)) for h, p in d1.items()),
         key=lambda t: t[2],
     )
     cands: list[Candidate] = []
     for h, path, length in rows:  # lines 9-16
         g = concat(h_c, h)
         bg = d2.get(g)
-        req = None if bg is None else sum(math.dist(a, b) for a, b in itertools.pairwise(bg))
+        req = None if bg is None else path_length(bg)
         feasible = req is not None and req < problem.cable.length
         cands.append(Candidate(h, length, g, req, feasible, path))
         if feasible:

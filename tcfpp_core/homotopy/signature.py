@@ -28,12 +28,16 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from tcfpp_core._types import FloatArray, HSignature, Point
+from tcfpp_core.exceptions import InvalidOption
 
 __all__ = [
+    "check_signature",
     "concat",
+    "concat_words",
     "h_signature",
     "invert",
     "reduce_word",
+    "segment_word",
     "segment_words",
 ]
 
@@ -64,11 +68,47 @@ def concat(a: Sequence[int], b: Sequence[int]) -> HSignature:
     >>> concat((2,), (-2, -1))
     (-1,)
     """
+    return concat_words(tuple(a), tuple(b))
+
+
+def concat_words(a: HSignature, b: HSignature) -> HSignature:
+    """:func:`concat` of two reduced words that are tuples already.
+
+    No conversion and no copy when one side is empty: the H-augmented searches call it
+    once per edge they relax.
+    """
+    if not b:
+        return a
+    la, lb = len(a), len(b)
     i = 0
-    n = min(len(a), len(b))
-    while i < n and a[len(a) - 1 - i] == -b[i]:
+    while i < la and i < lb and a[la - 1 - i] == -b[i]:
         i += 1
-    return tuple(a[: len(a) - i]) + tuple(b[i:])
+    if i == 0:
+        return a + b
+    return a[: la - i] + b[i:]
+
+
+def check_signature(h_signature: object, n_obstacles: int) -> HSignature:
+    """A signature given as input, checked against a map of ``n_obstacles`` obstacles.
+
+    Raises:
+        InvalidOption: not a list of non-zero integers (``h_signature``,
+            ``h_signature[i]``), or a letter naming a missing obstacle (``h_signature[i]``).
+    """
+    if isinstance(h_signature, str | bytes) or not hasattr(h_signature, "__iter__"):
+        raise InvalidOption("must be a list of signed obstacle ids", "h_signature")
+    out = []
+    for i, v in enumerate(h_signature):  # type: ignore[attr-defined]
+        if isinstance(v, bool) or not isinstance(v, int | np.integer) or v == 0:
+            raise InvalidOption("must be a non-zero integer", f"h_signature[{i}]")
+        out.append(int(v))
+    for i, v in enumerate(out):
+        if abs(v) > n_obstacles:
+            raise InvalidOption(
+                f"obstacle {abs(v)} does not exist (the map has {n_obstacles})",
+                f"h_signature[{i}]",
+            )
+    return tuple(out)
 
 
 def invert(a: Sequence[int]) -> HSignature:
@@ -135,6 +175,11 @@ def segment_words(p0: FloatArray, p1: FloatArray, anchors: Sequence[Point]) -> l
     for s, e in zip(starts.tolist(), ends.tolist(), strict=True):
         words[int(segs[s])] = tuple(int(v) for v in letters[s:e])
     return words
+
+
+def segment_word(p: Point, q: Point, anchors: Sequence[Point]) -> HSignature:
+    """The word of the single segment ``p -> q`` (:func:`segment_words` of one segment)."""
+    return segment_words(np.asarray([p]), np.asarray([q]), anchors)[0]
 
 
 def h_signature(path: Sequence[Point], anchors: Sequence[Point]) -> HSignature:

@@ -34,6 +34,7 @@ import shapely
 
 from tcfpp_core._types import HSignature, Point, Polyline
 from tcfpp_core.exceptions import NoPath
+from tcfpp_core.geometry.polyline import path_length
 from tcfpp_core.homotopy.defaults import DEFAULT_GRID_RESOLUTION, DEFAULT_K
 from tcfpp_core.homotopy.signature import h_signature, invert
 from tcfpp_core.problem import ENDPOINT_TOLERANCE, WorldMap
@@ -170,10 +171,6 @@ def shorten_path(space: GridSpace, path: Sequence[Point]) -> Polyline:
     return tuple(out)
 
 
-def _length(path: Sequence[Point]) -> float:
-    return sum(math.dist(a, b) for a, b in itertools.pairwise(path))
-
-
 def enum_all_h_signatures(
     wmap: WorldMap,
     radius: float,
@@ -225,7 +222,7 @@ def enum_all_h_signatures(
             # Lines 11-13: a goal→start path; store it the right way round.
             h = invert(h)
             gamma = tuple(reversed(gamma))
-        if h in d and not _length(gamma) < _length(d[h]):
+        if h in d and not path_length(gamma) < path_length(d[h]):
             continue
         short = shorten_path(space, gamma)
         d[h] = short if h_signature(short, anchors) == h else gamma

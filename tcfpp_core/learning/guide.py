@@ -4,9 +4,10 @@ Algorithm 2 returns the *shortest* path of the chosen class, which touches the g
 obstacles (clearance exactly ``r``) at every corner and in every gap. An agent rewarded for
 reaching its waypoints (Eq. 3) within the robot radius cuts those corners into the
 obstacles, and at the paper's 0.2 m / 10° state grid it cannot hold a line that leaves it
-no room. The guide is therefore the Homotopic Dijkstra path of the *same class* with a
-soft clearance cost (:attr:`DijkstraParams.preferred_margin`): it keeps ``margin`` [m]
-beyond the robot radius where there is room and runs down the middle of narrower gaps.
+no room. The guide is therefore the grid path of the *same class* with a soft clearance
+cost (:func:`tcfpp_core.homotopy.hgrid.grid_path_in_class`, the search of the Homotopic
+Dijkstra baseline, with ``preferred_margin``): it keeps ``margin`` [m] beyond the robot
+radius where there is room and runs down the middle of narrower gaps.
 
 The class, hence the cable the path leaves and its feasibility, stays the one Algorithm 2
 chose; only the drawing changes. On the 20 experiment problems, a plain heading controller
@@ -20,6 +21,7 @@ from dataclasses import dataclass
 
 from tcfpp_core._types import HSignature, Polyline
 from tcfpp_core.exceptions import InvalidOption, NoPath
+from tcfpp_core.homotopy.hgrid import grid_path_in_class
 from tcfpp_core.problem import Problem
 
 __all__ = ["GuideParams", "guide_path"]
@@ -31,7 +33,7 @@ class GuideParams:
 
     Attributes:
         margin: preferred clearance beyond the robot radius [m].
-        weight: cost weight of falling short of it (``DijkstraParams.preferred_weight``).
+        weight: cost weight of falling short of it (``preferred_weight`` of the search).
         resolution: grid spacing of the search [m].
     """
 
@@ -63,14 +65,16 @@ def guide_path(
     """
     if params.margin == 0:
         return tuple(reference_path)
-    from tcfpp_core.baselines.dijkstra import DijkstraParams, homotopic_dijkstra
-
-    grid = DijkstraParams(
-        resolution=params.resolution,
-        preferred_margin=params.margin,
-        preferred_weight=params.weight,
-    )
     try:
-        return homotopic_dijkstra(problem, h_signature, grid)
+        return grid_path_in_class(
+            problem.map,
+            problem.robot.radius,
+            problem.start.xy,
+            problem.goal.xy,
+            h_signature,
+            resolution=params.resolution,
+            preferred_margin=params.margin,
+            preferred_weight=params.weight,
+        )
     except NoPath:
         return tuple(reference_path)

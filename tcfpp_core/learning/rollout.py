@@ -22,10 +22,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import shapely
-from shapely.geometry import LineString
 
 from tcfpp_core._types import HSignature, Point, Polyline
+from tcfpp_core.geometry.clearance import clearance_field
 from tcfpp_core.learning.train import build_env
 from tcfpp_core.problem import Problem
 
@@ -111,13 +110,6 @@ def _dedupe(points: Sequence[Point]) -> list[Point]:
     return out
 
 
-def _clearance_field(problem: Problem) -> Any:
-    """Obstacles plus walls as one geometry, whose distance is a point's clearance."""
-    w, h = problem.map.width, problem.map.height
-    walls = shapely.box(-1.0, -1.0, w + 1.0, h + 1.0).difference(shapely.box(0.0, 0.0, w, h))
-    return shapely.union_all([walls, *problem.map.shapes])
-
-
 def simplify_path(
     problem: Problem,
     points: Sequence[Point],
@@ -135,9 +127,9 @@ def simplify_path(
     pts = _dedupe(points)
     if len(pts) <= 2:
         return tuple(pts) if len(pts) == 2 else tuple(pts + pts)
-    field = _clearance_field(problem)
+    field = clearance_field(problem.map)
     arr = np.asarray(pts, dtype=float)
-    clear = shapely.distance(field, shapely.points(arr))
+    clear = field.points(arr)
     anchors = problem.map.anchors
     keep = np.zeros(len(pts), dtype=bool)
     keep[0] = keep[-1] = True
@@ -157,8 +149,7 @@ def simplify_path(
         k = int(np.argmax(dev)) + i + 1
         ok = float(dev.max()) <= tolerance
         if ok:
-            line = LineString([tuple(a), tuple(b)])
-            ok = float(field.distance(line)) >= float(clear[i : j + 1].min()) - 1e-9
+            ok = field.segment(tuple(a), tuple(b)) >= float(clear[i : j + 1].min()) - 1e-9
         if ok:
             sub = [pts[t] for t in range(i, j + 1)]
             ok = h_signature([pts[i], pts[j]], anchors) == h_signature(sub, anchors)
@@ -187,9 +178,8 @@ def _finish(
     if reached and math.dist(path[-1], goal) > 1e-9:
         # The episode ends within the goal tolerance; finish the path on the goal itself
         # if that last short segment keeps clear of obstacles (it always should).
-        field = _clearance_field(problem)
-        seg = LineString([path[-1], goal])
-        if float(field.distance(seg)) >= problem.robot.radius - 1e-9:
+        field = clearance_field(problem.map)
+        if field.segment(path[-1], goal) >= problem.robot.radius - 1e-9:
             path = (*path, goal)
     term = "goal" if reached else ("collision" if collision else "step_limit")
     return PlannedPath(

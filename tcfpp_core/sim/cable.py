@@ -38,7 +38,7 @@ from numba import njit
 
 from tcfpp_core._types import FloatArray, Point
 
-__all__ = ["TETHER_TOLERANCE", "build_chain", "cable_step", "chain_capacity", "chain_length"]
+__all__ = ["TETHER_TOLERANCE", "build_chain", "cable_step", "chain_capacity"]
 
 TETHER_TOLERANCE = 1e-7
 """Largest gap [m] between the last node and the attachment point after Eq. 7 that still
@@ -138,15 +138,6 @@ def cable_step(
     gy = nodes[n - 1, 1] - attach_y
     limited = math.sqrt(gx * gx + gy * gy) > TETHER_TOLERANCE
     return n, limited
-
-
-@njit(cache=True)
-def chain_length(nodes: FloatArray, n: int) -> float:
-    """Deployed length [m] of ``nodes[:n]`` (sum of link lengths)."""
-    s = 0.0
-    for i in range(n - 1):
-        s += math.hypot(nodes[i + 1, 0] - nodes[i, 0], nodes[i + 1, 1] - nodes[i, 1])
-    return s
 
 
 def _circle_hit(p: Point, a: Point, b: Point, r: float) -> float | None:

@@ -25,6 +25,7 @@ import numpy.typing as npt
 from numba import njit
 
 from tcfpp_core._types import FloatArray
+from tcfpp_core.geometry.distance import closest_on_segment
 from tcfpp_core.problem import Rectangle, WorldMap
 
 __all__ = [
@@ -305,18 +306,6 @@ def cable_robot_contact(
 
 
 @njit(cache=True)
-def _point_segment_dist2(px: float, py: float, ax: float, ay: float, bx: float, by: float) -> float:
-    dx = bx - ax
-    dy = by - ay
-    den = dx * dx + dy * dy
-    t = 0.0 if den == 0.0 else ((px - ax) * dx + (py - ay) * dy) / den
-    t = min(1.0, max(0.0, t))
-    ex = ax + t * dx - px
-    ey = ay + t * dy - py
-    return ex * ex + ey * ey
-
-
-@njit(cache=True)
 def robot_collision(
     x: float,
     y: float,
@@ -348,12 +337,10 @@ def robot_collision(
             return True, out
         j = e - 1
         for i in range(s, e):
-            if (
-                _point_segment_dist2(
-                    x, y, poly_verts[j, 0], poly_verts[j, 1], poly_verts[i, 0], poly_verts[i, 1]
-                )
-                < lim
-            ):
+            _, d2 = closest_on_segment(
+                x, y, poly_verts[j, 0], poly_verts[j, 1], poly_verts[i, 0], poly_verts[i, 1]
+            )
+            if d2 < lim:
                 return True, out
             j = i
     return False, out

@@ -1,15 +1,16 @@
-"""Path helpers: validation of input paths, length (L_path, §6.2) and dense resampling."""
+"""Path helpers: validation of input paths; their length (L_path, §6.2) and dense
+resampling, from :mod:`tcfpp_core.geometry.polyline`."""
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Sequence
 
 import numpy as np
 
-from tcfpp_core._types import FloatArray, Point, Polyline
+from tcfpp_core._types import Point, Polyline
 from tcfpp_core.exceptions import InvalidPath
+from tcfpp_core.geometry.polyline import path_length, resample_polyline
 from tcfpp_core.problem import WorldMap
 
 __all__ = ["path_length", "resample_polyline", "validate_path"]
@@ -48,27 +49,3 @@ def validate_path(path: object, wmap: WorldMap, field: str = "path") -> Polyline
             )
         out.append((x, y))
     return tuple(out)
-
-
-def path_length(path: Sequence[Point]) -> float:
-    """L_path [m]: the sum of the distances between adjacent waypoints (§6.2)."""
-    return float(sum(math.dist(a, b) for a, b in itertools.pairwise(path)))
-
-
-def resample_polyline(path: Sequence[Point], spacing: float) -> FloatArray:
-    """Points along ``path`` every ``spacing`` [m] of arc length, both ends included.
-
-    Each segment of length ``s`` is cut into ``ceil(s / spacing)`` equal parts, so
-    consecutive points are at most ``spacing`` apart and every original vertex is kept.
-    Returns an ``(M, 2)`` array.
-    """
-    pts = [np.asarray(path[0], dtype=np.float64)]
-    for a, b in itertools.pairwise(path):
-        pa, pb = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
-        seg = float(np.hypot(*(pb - pa)))
-        if seg == 0.0:
-            continue
-        k = max(1, math.ceil(seg / spacing - 1e-9))
-        for j in range(1, k + 1):
-            pts.append(pa + (pb - pa) * (j / k))
-    return np.vstack(pts)

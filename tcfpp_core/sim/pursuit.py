@@ -21,26 +21,12 @@ import math
 from numba import njit
 
 from tcfpp_core._types import FloatArray
+from tcfpp_core.geometry.distance import closest_on_segment
 
 __all__ = ["pursuit_command"]
 
 _SEARCH_MARGIN = 1.0
 """Extra arc length [m] beyond the lookahead searched for the closest point."""
-
-
-@njit(cache=True)
-def _closest_on_segment(
-    px: float, py: float, ax: float, ay: float, bx: float, by: float
-) -> tuple[float, float]:
-    """``(t, d²)``: parameter of the closest point on a–b and its squared distance."""
-    dx = bx - ax
-    dy = by - ay
-    den = dx * dx + dy * dy
-    t = 0.0 if den == 0.0 else ((px - ax) * dx + (py - ay) * dy) / den
-    t = min(1.0, max(0.0, t))
-    ex = ax + t * dx - px
-    ey = ay + t * dy - py
-    return t, ex * ex + ey * ey
 
 
 @njit(cache=True)
@@ -70,7 +56,7 @@ def pursuit_command(
     best_t = 0.0
     arc = 0.0
     for j in range(seg, m - 1):
-        t, d2 = _closest_on_segment(x, y, path[j, 0], path[j, 1], path[j + 1, 0], path[j + 1, 1])
+        t, d2 = closest_on_segment(x, y, path[j, 0], path[j, 1], path[j + 1, 0], path[j + 1, 1])
         if d2 < best_d2:
             best_d2, best_seg, best_t = d2, j, t
         arc += math.hypot(path[j + 1, 0] - path[j, 0], path[j + 1, 1] - path[j, 1])

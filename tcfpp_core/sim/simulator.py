@@ -23,8 +23,9 @@ import numpy as np
 from numba import njit
 
 from tcfpp_core._types import FloatArray, Point, Polyline
+from tcfpp_core.geometry.distance import prefix_length
 from tcfpp_core.problem import Pose, Problem
-from tcfpp_core.sim.cable import build_chain, cable_step, chain_capacity, chain_length
+from tcfpp_core.sim.cable import build_chain, cable_step, chain_capacity
 from tcfpp_core.sim.contacts import (
     IntArray,
     ObstacleArrays,
@@ -233,4 +234,4 @@ class TetheredSim:
     @property
     def deployed_length(self) -> float:
         """The deployed cable length [m]."""
-        return float(chain_length(self.nodes, self.n))
+        return float(prefix_length(self.nodes, self.n))
