@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import LineString
 from shapely.geometry import Polygon as ShapelyPolygon
@@ -69,8 +69,15 @@ def test_rectangle_and_polygon_tests_agree_with_shapely(
     x0: float, y0: float, x1: float, y1: float
 ) -> None:
     seg = LineString([(x0, y0), (x1, y1)]) if (x0, y0) != (x1, y1) else shapely.Point(x0, y0)
-    assert liang_barsky(x0, y0, x1, y1, *BOX) == seg.intersects(shapely.box(*BOX))
-    assert segment_polygon(x0, y0, x1, y1, TRI, 0, 3) == seg.intersects(ShapelyPolygon(TRI))
+    box, tri = shapely.box(*BOX), ShapelyPolygon(TRI)
+    # A segment that only grazes a boundary within rounding (an end exactly on an edge in
+    # decimal, as (0.72, 1.08) on y = 1.5 x) is a tie that float arithmetic may call either
+    # way: it meets the polygon grown by 1e-9 but not the one shrunk by 1e-9. Away from
+    # such ties the exact tests must agree with shapely.
+    for poly in (box, tri):
+        assume(seg.intersects(poly.buffer(1e-9)) == seg.intersects(poly.buffer(-1e-9)))
+    assert liang_barsky(x0, y0, x1, y1, *BOX) == seg.intersects(box)
+    assert segment_polygon(x0, y0, x1, y1, TRI, 0, 3) == seg.intersects(tri)
 
 
 def _arrays() -> ObstacleArrays:
