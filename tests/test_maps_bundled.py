@@ -13,9 +13,9 @@ import shapely
 
 from tcfpp_core.exceptions import InvalidOption, TcfppError
 from tcfpp_core.maps import FAMILIES, MapInfo, list_maps, load_map_dict, load_problem
-from tcfpp_core.maps._build import _start_heading, build_all
 from tcfpp_core.problem import Problem, problem_from_dict, problem_to_dict
 from tcfpp_core.sim.simulator import TetheredSim, attach_point
+from tools.mapgen.scenario1 import _start_heading, build_all
 
 SCENARIO1 = [f"{fam}-{i}" for fam in FAMILIES for i in range(1, 6)]
 

@@ -9,8 +9,8 @@ import pytest
 
 from tcfpp_core.maps import list_maps, load_map_dict, load_problem
 from tcfpp_core.problem import Polygon, Rectangle, WorldMap, problem_from_dict
-from tcfpp_core.sim.scenario2 import SCENARIO2_SOURCES, main, settle_cable
 from tcfpp_core.sim.simulator import attach_point
+from tools.mapgen.scenario2 import SCENARIO2_SOURCES, main, settle_cable
 
 WMAP = WorldMap(
     10.0, 10.0, (Rectangle((4.0, 4.0), (6.0, 6.0)), Polygon(((7.0, 1.0), (9.0, 1.0), (8.0, 3.0))))
@@ -115,4 +115,4 @@ def test_bundled_scenario2_legs_follow_the_next_goal_rule(src: str) -> None:
 def test_generator_reproduces_the_bundled_files() -> None:
     # Depends on the reference-path, guide and simulator code too: after changing any of
     # them, regenerate the files. About 3 minutes, so it is in the slow set.
-    assert main(["--check"]) == 0, "stale: run python -m tcfpp_core.sim.scenario2"
+    assert main(["--check"]) == 0, "stale: run python -m tools.mapgen.scenario2"

@@ -35,9 +35,10 @@ is *settled* (:func:`settle_cable`): nodes inside an obstacle move to the neares
 1 mm outside it, and a segment still crossing one is rerouted along the obstacle's
 boundary offset by 1 mm, the shorter way round.
 
-Files: ``tcfpp_core/maps/data/scenario2/<map>-s2.json``. Regenerate with
-``python -m tcfpp_core.sim.scenario2`` (about 3 minutes; ``--check`` compares instead of
-writing). This module writes files but prints nothing unless run as a script.
+Files: ``tcfpp_core/maps/data/scenario2/<map>-s2.json``. Regenerate from the repository
+root with ``python -m tools.mapgen.scenario2`` (about 3 minutes; ``--check`` compares
+instead of writing). This module writes files but prints nothing unless run as a script.
+It is a tool, not part of the installed package: it imports the core, never the reverse.
 """
 
 from __future__ import annotations
@@ -56,9 +57,14 @@ from shapely.ops import substring
 
 from tcfpp_core._types import Point, Polyline
 from tcfpp_core.exceptions import InvalidProblem, TcfppError
-from tcfpp_core.maps._writer import write_or_check
+from tcfpp_core.homotopy.reference import compute_reference_path
+from tcfpp_core.learning.guide import guide_path
+from tcfpp_core.maps import load_problem
 from tcfpp_core.problem import Problem, WorldMap, problem_from_dict, problem_to_dict
 from tcfpp_core.sim.evaluate import evaluate_path
+from tcfpp_core.sim.robot import ACTIONS
+from tcfpp_core.sim.simulator import TetheredSim
+from tools.mapgen._writer import BUNDLED_DATA, write_or_check
 
 __all__ = [
     "SCENARIO2_SOURCES",
@@ -73,7 +79,7 @@ SCENARIO2_SOURCES: tuple[str, ...] = tuple(
 )
 """The Scenario 1 maps each Scenario 2 problem is generated from (paper §6.2, Table 2)."""
 
-_DATA = Path(__file__).resolve().parent.parent / "maps" / "data" / "scenario2"
+_DATA = BUNDLED_DATA / "scenario2"
 _GRID = 0.25  # candidate goal grid [m]
 _OBSTACLE_CLEARANCE = 0.1  # goal clearance beyond the robot radius [m]
 _WALL_CLEARANCE = 0.5  # goal clearance from the map's walls beyond the robot radius [m]
@@ -149,8 +155,6 @@ def settle_cable(wmap: WorldMap, nodes: Sequence[Point]) -> Polyline:
 
 
 def _reference(problem: Problem) -> Polyline | None:
-    from tcfpp_core.homotopy.reference import compute_reference_path
-
     result = compute_reference_path(problem)
     return result.reference_path if result.feasible else None
 
@@ -158,9 +162,6 @@ def _reference(problem: Problem) -> Polyline | None:
 def _guide(problem: Problem) -> Polyline | None:
     """The training guide of the problem's reference class (what a TCFPP run trains along
     and what the generator tracks), or ``None`` if no class is feasible."""
-    from tcfpp_core.homotopy.reference import compute_reference_path
-    from tcfpp_core.learning.guide import guide_path
-
     result = compute_reference_path(problem)
     if not result.feasible or result.reference_path is None:
         return None
@@ -179,9 +180,6 @@ def _route_over_cable(route: Polyline, cable: Polyline, width: float) -> float:
 def _face_route(problem: Problem, route: Polyline) -> tuple[tuple[float, float, float], Polyline]:
     """Pose and cable after the robot turns on the spot, with the paper's turn action
     (ω = ±2 rad/s), to face the point :data:`_FACE_AHEAD` m along ``route``."""
-    from tcfpp_core.sim.robot import ACTIONS
-    from tcfpp_core.sim.simulator import TetheredSim
-
     sim = TetheredSim(problem)
     line = LineString(route)
     target = line.interpolate(min(_FACE_AHEAD, line.length))
@@ -232,8 +230,6 @@ def build_scenario2(name: str) -> dict[str, Any]:
         InvalidProblem: the Scenario 1 tracking did not reach its goal, or no next goal
             passes the checks (field ``name``).
     """
-    from tcfpp_core.maps import load_problem
-
     p1 = load_problem(name)
     s1_path = _guide(p1)
     if s1_path is None:

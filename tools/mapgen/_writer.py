@@ -1,7 +1,8 @@
 """Writing generated problem files (the bundled maps and the Scenario 2 problems).
 
-Both generators (``tcfpp_core.maps._build`` and ``tcfpp_core.sim.scenario2``) write their
-problems the same way, and both can instead check that the committed files are current.
+Both generators (:mod:`tools.mapgen.scenario1` and :mod:`tools.mapgen.scenario2`) write
+their problems the same way, and both can instead check that the committed files are
+current.
 """
 
 from __future__ import annotations
@@ -12,7 +13,13 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["dump_problem_json", "write_or_check"]
+import tcfpp_core.maps
+
+__all__ = ["BUNDLED_DATA", "dump_problem_json", "write_or_check"]
+
+BUNDLED_DATA = Path(tcfpp_core.maps.__file__).resolve().parent / "data"
+"""The package-data folder the generators write to (``tcfpp_core/maps/data``; the source
+tree itself, as the package is installed in editable mode for development)."""
 
 _NUMBER_PAIR = re.compile(r"\[\s*(-?[\d.e+-]+),\s*(-?[\d.e+-]+)\s*\]")
 

@@ -1,15 +1,16 @@
 """Generator of the bundled Scenario 1 maps (``tcfpp_core/maps/data/*.json``).
 
-Run ``python -m tcfpp_core.maps._build`` from the repository root to rewrite the JSON files;
-the output is deterministic (hand-placed shapes, and seeded ``numpy.random.default_rng``
-for the jittered and scattered Dots maps), so the committed files can be checked with
-``python -m tcfpp_core.maps._build --check``.
+Run ``python -m tools.mapgen.scenario1`` from the repository root to rewrite the JSON
+files; the output is deterministic (hand-placed shapes, and seeded
+``numpy.random.default_rng`` for the jittered and scattered Dots maps), so the committed
+files can be checked with ``python -m tools.mapgen.scenario1 --check``.
 
 Three families after the paper's §6.2 (inspired by Bhardwaj et al. 2017), five maps each,
-all ``15 m x 15 m`` with the paper's robot radius 0.5 m. The layouts are drawn in a 10 m
-frame and scaled by :data:`_SCALE` (1.5) on output, robot radius excepted, so that each gap
-leaves the 1 m robot room to spare at the paper's 0.2 m / 10° state grid (see
-``docs/maps.md``); the sizes below are those of the output:
+all ``15 m x 15 m`` with the paper's robot radius 0.5 m. The layouts are drawn in a frame
+of 10 x 10 layout units and scaled by :data:`_SCALE` (1.5 m per unit) on output, robot
+radius excepted, so that each gap leaves the 1 m robot room to spare at the paper's 0.2 m /
+10° state grid (see ``docs/maps.md``). Numbers in the layout code below are layout units;
+the sizes in this list and in the map descriptions are those of the output, in metres:
 
 * ``dots-*``: cluttered small square obstacles (0.75-1.35 m) in lattices, offset lattices,
   jittered lattices and scattered layouts; many homotopy classes;
@@ -29,7 +30,8 @@ Every map is checked here (and again by ``tests/test_maps_bundled.py``):
   :data:`_CABLE_MARGIN` times the length of the base→start→goal route along a shortest
   robot path (on a 0.1 m grid), so at least one homotopy class is feasible.
 
-This module writes files but prints nothing unless run as a script.
+This module writes files but prints nothing unless run as a script. It is a tool, not part
+of the installed package: it imports the core, never the reverse.
 """
 
 from __future__ import annotations
@@ -38,7 +40,6 @@ import argparse
 import math
 import sys
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -47,8 +48,8 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from tcfpp_core._types import Point
-from tcfpp_core.maps._writer import write_or_check
 from tcfpp_core.problem import Problem, problem_from_dict
+from tools.mapgen._writer import BUNDLED_DATA, write_or_check
 
 __all__ = ["build_all", "check_map", "main", "markdown_table"]
 
@@ -79,7 +80,7 @@ _CABLE_MARGIN = 1.15
 _GRID = 0.1
 """Resolution [m] of the grid used to check reachability."""
 
-_DATA = Path(__file__).resolve().parent / "data"
+_DATA = BUNDLED_DATA
 
 Obs = dict[str, Any]
 
@@ -107,7 +108,7 @@ def _poly(vertices: Sequence[Point]) -> Obs:
 
 
 def _regular(cx: float, cy: float, radius: float, n: int, phase_deg: float = 90.0) -> Obs:
-    """Regular n-gon of circumradius ``radius`` [m], first vertex at ``phase_deg``."""
+    """Regular n-gon of circumradius ``radius`` [layout units], first vertex at ``phase_deg``."""
     ph = math.radians(phase_deg)
     return _poly(
         [
@@ -222,8 +223,9 @@ def _scatter(
 ) -> list[Obs]:
     """Squares near ``centres`` (uniform jitter, uniform side), redrawn until gaps hold.
 
-    A centre whose 200 draws all fail is dropped; ``keep_clear`` points (start, goal,
-    base) stay at least 1.0 m from every square.
+    Everything is in layout units (``jitter``, ``sizes``, the points). A centre whose 200
+    draws all fail is dropped; ``keep_clear`` points (start, goal, base) stay at least 1.0
+    layout unit (1.5 m) from every square.
     """
     out: list[Obs] = []
     shapes: list[shapely.Polygon] = []
@@ -245,7 +247,8 @@ def _scatter(
 
 def _dots() -> list[dict[str, Any]]:
     maps = []
-    # dots-1: regular 3 x 3 lattice of 0.8 m squares, pitch 2.5 m.
+    # Layouts in layout units; the output is 1.5 times larger (robot radius excepted).
+    # dots-1: regular 3 x 3 lattice of 0.8-unit squares, pitch 2.5 units (1.2 m, 3.75 m).
     obs = [_square(x, y, 0.8) for y in (2.5, 5.0, 7.5) for x in (2.5, 5.0, 7.5)]
     maps.append(
         _problem(
@@ -259,7 +262,8 @@ def _dots() -> list[dict[str, Any]]:
             15.0,
         )
     )
-    # dots-2: regular 4 x 4 lattice of 0.6 m squares, pitch 2 m (gaps 1.4 m).
+    # dots-2: regular 4 x 4 lattice of 0.6-unit squares, pitch 2 units, gaps 1.4 units
+    # (0.9 m, 3 m, 2.1 m).
     obs = [_square(x, y, 0.6) for y in (2.0, 4.0, 6.0, 8.0) for x in (2.0, 4.0, 6.0, 8.0)]
     maps.append(
         _problem(
@@ -273,7 +277,7 @@ def _dots() -> list[dict[str, Any]]:
             15.0,
         )
     )
-    # dots-3: offset (brick) lattice, rows of 3 and 2 squares of 0.7 m.
+    # dots-3: offset (brick) lattice, rows of 3 and 2 squares of 0.7 units (1.05 m).
     obs = []
     for j, y in enumerate((2.0, 4.0, 6.0, 8.0)):
         xs = (2.5, 5.0, 7.5) if j % 2 == 0 else (3.75, 6.25)
@@ -289,7 +293,8 @@ def _dots() -> list[dict[str, Any]]:
             16.0,
         )
     )
-    # dots-4: jittered 4 x 3 lattice, squares 0.5-0.9 m.
+    # dots-4: jittered 4 x 3 lattice (jitter +-0.3 units), squares of 0.5-0.9 units
+    # (+-0.45 m, 0.75-1.35 m).
     rng = np.random.default_rng(20264)
     start, goal, base = (1.0, 8.5), (9.0, 1.5), (0.5, 9.5)
     centres = [(x, y) for y in (2.5, 5.0, 7.5) for x in (2.0, 4.0, 6.0, 8.0)]
@@ -305,7 +310,8 @@ def _dots() -> list[dict[str, Any]]:
             15.0,
         )
     )
-    # dots-5: scattered squares (dart throwing on a fine candidate list), 0.5-0.9 m.
+    # dots-5: scattered squares (dart throwing on a fine candidate list) of 0.5-0.6 units
+    # (0.75-0.9 m).
     rng = np.random.default_rng(20263)
     start, goal, base = (1.0, 1.0), (9.0, 9.0), (0.5, 0.0)
     # the first square sits on the diagonal, so that no straight route crosses the map
@@ -332,7 +338,7 @@ def _dots() -> list[dict[str, Any]]:
 
 
 def _two_bars() -> list[dict[str, Any]]:
-    t = 0.4  # bar thickness [m]
+    t = 0.4  # bar thickness [layout units] (0.6 m)
     maps = [
         _problem(
             "two-bars-1",

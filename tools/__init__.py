@@ -1,0 +1,1 @@
+"""Developer tools beside the product (not installed): they may import the core, never the reverse."""
