@@ -16,6 +16,7 @@ from api.middleware import BodyLimitMiddleware, MetricsMiddleware
 from api.routes import evaluations, health, maps, policies, reference_paths, training_jobs
 from api.settings import ApiSettings
 from services.context import ServiceContext
+from services.dispatch import Dispatcher
 from worker.celery_app import CeleryDispatcher, make_celery
 
 __all__ = ["create_app"]
@@ -28,7 +29,7 @@ _LATENCY_BUCKETS = (0.005, 0.01, 0.025, 0.05, 0.075, 0.1, 0.25, 0.5, 1.0, 2.5, 5
 class _JobsCollector(Collector):
     """Jobs by state and queue depth, read from Redis at scrape time."""
 
-    def __init__(self, ctx: ServiceContext, dispatcher: CeleryDispatcher) -> None:
+    def __init__(self, ctx: ServiceContext, dispatcher: Dispatcher) -> None:
         self.ctx = ctx
         self.dispatcher = dispatcher
 
@@ -42,7 +43,7 @@ class _JobsCollector(Collector):
         try:
             for state, n in self.ctx.jobs.count_by_state().items():
                 jobs.add_metric([state], n)
-            depth.add_metric([], self.dispatcher.queue_depth(self.ctx.redis, self.ctx.settings))
+            depth.add_metric([], self.dispatcher.queue_depth())
         except Exception:
             _log.warning("metrics: redis unavailable", exc_info=True)
         yield jobs
@@ -53,7 +54,9 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
     """Build the API for ``settings`` (default: from the ``TCFPP_*`` environment)."""
     settings = settings or ApiSettings()
     ctx = ServiceContext.from_settings(settings)
-    dispatcher = CeleryDispatcher(make_celery(settings))
+    # The one place the API names the Celery implementation; everything else sees the
+    # Dispatcher protocol (app.state.dispatcher, the Dispatch dependency).
+    dispatcher: Dispatcher = CeleryDispatcher(make_celery(settings), ctx.redis)
     app = FastAPI(
         title="TCFPP planning service",
         version="1.0.0",

@@ -12,7 +12,7 @@ from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from api.errors import ApiError
 from api.settings import ApiSettings
 from services.context import ServiceContext
-from worker.celery_app import CeleryDispatcher
+from services.dispatch import Dispatcher
 
 __all__ = [
     "ANONYMOUS_TENANT",
@@ -40,14 +40,14 @@ def _settings(request: Request) -> ApiSettings:
     return s
 
 
-def _dispatch(request: Request) -> CeleryDispatcher:
-    d: CeleryDispatcher = request.app.state.dispatcher
+def _dispatch(request: Request) -> Dispatcher:
+    d: Dispatcher = request.app.state.dispatcher
     return d
 
 
 Ctx = Annotated[ServiceContext, Depends(_ctx)]
 Settings = Annotated[ApiSettings, Depends(_settings)]
-Dispatch = Annotated[CeleryDispatcher, Depends(_dispatch)]
+Dispatch = Annotated[Dispatcher, Depends(_dispatch)]
 
 
 def get_tenant(

@@ -7,15 +7,17 @@ imports torch.
 
 Errors: every :class:`~tcfpp_core.exceptions.TcfppError`, unreadable file, malformed JSON
 or bad argument ends the process with exit code 2 and exactly one line on stderr; nothing
-is printed on stdout.
+is printed on stdout. A reader that closes stdout early (``tcfpp maps | head``) ends the
+command quietly with exit code 141, what a shell reports for a writer stopped by SIGPIPE.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
-import importlib.util
 import json
+import os
+import signal
 import sys
 from collections.abc import Sequence
 from typing import NoReturn
@@ -47,21 +49,11 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message}")
 
 
-def _available(name: str) -> bool:
-    """Whether the command's module is present (commands land one issue at a time)."""
-    try:
-        return importlib.util.find_spec(COMMANDS[name][0]) is not None
-    except ModuleNotFoundError:
-        return False
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The full parser (imports every command module, which must be light)."""
     parser = _Parser(prog="tcfpp", description="TCFPP planning for tethered mobile robots")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name, (module, help_) in COMMANDS.items():
-        if not _available(name):
-            continue
         p = sub.add_parser(name, help=help_, description=help_)
         importlib.import_module(module).add_arguments(p)
     return parser
@@ -72,23 +64,36 @@ def _fail(message: str) -> int:
     return 2
 
 
+def _run(args_list: list[str]) -> int:
+    # Only the chosen command's module is imported on the normal path.
+    if args_list and args_list[0] in COMMANDS:
+        name = args_list[0]
+        sub = _Parser(prog=f"tcfpp {name}", description=COMMANDS[name][1])
+        module = importlib.import_module(COMMANDS[name][0])
+        module.add_arguments(sub)
+        return int(module.run(sub.parse_args(args_list[1:])))
+    parser = build_parser()
+    args = parser.parse_args(args_list)
+    if args.command is None:
+        parser.print_help()
+        return 0
+    return 2  # pragma: no cover - a known command is handled above
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit code (0 ok, 1 command failed, 2 bad input)."""
+    """Run the command line; returns the exit code (0 ok, 1 command failed, 2 bad input,
+    141 stdout closed by the reader)."""
     args_list = list(sys.argv[1:] if argv is None else argv)
     try:
-        # Only the chosen command's module is imported on the normal path.
-        if args_list and args_list[0] in COMMANDS and _available(args_list[0]):
-            name = args_list[0]
-            sub = _Parser(prog=f"tcfpp {name}", description=COMMANDS[name][1])
-            module = importlib.import_module(COMMANDS[name][0])
-            module.add_arguments(sub)
-            return int(module.run(sub.parse_args(args_list[1:])))
-        parser = build_parser()
-        args = parser.parse_args(args_list)
-        if args.command is None:
-            parser.print_help()
-            return 0
-        return 2  # pragma: no cover - a known command is handled above
+        code = _run(args_list)
+        sys.stdout.flush()  # a closed stdout raises here, inside the handlers below
+        return code
+    except BrokenPipeError:
+        # As the Python docs advise (signal module, "Note on SIGPIPE"): point stdout at
+        # devnull, so that the interpreter's flush at exit does not raise again.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 128 + signal.SIGPIPE
     except UsageError as exc:
         return _fail(str(exc))
     except TcfppError as exc:

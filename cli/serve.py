@@ -35,7 +35,8 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from api.settings import ApiSettings
-    from services.embedded import EmbeddedRedis, Supervisor, default_data_dir
+    from cli._embedded import DataDirInUse, EmbeddedRedis, Supervisor, default_data_dir
+    from tcfpp_core.exceptions import InvalidOption
 
     overrides = {
         k: v
@@ -51,7 +52,14 @@ def run(args: argparse.Namespace) -> int:
             env,
         )
     data_dir = Path(args.data_dir or settings.data_dir or default_data_dir())
-    store = EmbeddedRedis(data_dir / "redis").start()
+    try:
+        store = EmbeddedRedis(data_dir / "redis").start()
+    except DataDirInUse:
+        # main() turns this into one line on stderr and exit code 2
+        raise InvalidOption(
+            f"{data_dir} is in use by another tcfpp serve; stop it or choose another directory",
+            "--data-dir",
+        ) from None
     env["TCFPP_REDIS_URL"] = store.url
     sup = Supervisor()
     code = 1

@@ -485,11 +485,6 @@ class JobStore:
         # There may be more: the next page starts after the last job returned.
         return out, last_member
 
-    def index_member(self, job_id: str) -> str | None:
-        """The job's position in its tenant's index (used to build page tokens)."""
-        v: str | None = self._r.hget(self._k.job(job_id), "index_member")
-        return v
-
     def count_by_state(self) -> dict[str, int]:
         """Unfinished jobs by state now, finished ones cumulatively (for /metrics)."""
         counts: dict[str, int] = {s: 0 for s in JOB_STATES}

@@ -18,7 +18,6 @@ from services.dispatch import Dispatcher
 from services.errors import IdempotencyMismatch, Unavailable
 from services.job_store import JOB_STATES, JobRecord
 from services.planning import parse_problem, reference_path_result
-from services.policy_store import policy_id_for_job
 from tcfpp_core.exceptions import InfeasibleGoal, InvalidOption
 from tcfpp_core.learning.params import DQNParams
 
@@ -201,7 +200,7 @@ def _iso(t: float | None) -> str | None:
 
 
 def job_view(rec: JobRecord, *, include_problem: bool = False) -> dict[str, Any]:
-    """The JSON form of a job record (the API's ``TrainingJob``)."""
+    """The JSON form of a job record (the API's ``TrainingJob``; the API adds its ``links``)."""
     total = int(rec.training.get("total_timesteps", 0))
     progress = rec.progress or {
         "timesteps": 0,
@@ -231,12 +230,7 @@ def job_view(rec: JobRecord, *, include_problem: bool = False) -> dict[str, Any]
         "reference_path": rec.reference,
         "result": rec.result,
         "error": rec.error,
-        "links": {"self": f"/v1/training-jobs/{rec.id}"},
     }
-    if rec.status == "succeeded" and rec.result:
-        pid = rec.result.get("policy_id") or policy_id_for_job(rec.id)
-        out["links"]["policy"] = f"/v1/policies/{pid}"
-        out["links"]["policy_download"] = f"/v1/policies/{pid}/download"
     if include_problem:
         out["problem"] = rec.problem
     return out

@@ -21,7 +21,7 @@ __all__ = ["download_policy", "get_policy", "policy_view", "rollout_policy"]
 
 
 def policy_view(info: PolicyInfo) -> dict[str, Any]:
-    """The JSON form of a stored policy (the API's ``Policy``)."""
+    """The JSON form of a stored policy (the API's ``Policy``; the API adds its ``links``)."""
     meta = info.metadata
     return {
         "id": info.id,
@@ -37,12 +37,6 @@ def policy_view(info: PolicyInfo) -> dict[str, Any]:
         "timesteps": meta.get("timesteps"),
         "reference_path": meta.get("reference_path"),
         "versions": meta.get("versions"),
-        "links": {
-            "self": f"/v1/policies/{info.id}",
-            "download": f"/v1/policies/{info.id}/download",
-            "rollout": f"/v1/policies/{info.id}/rollout",
-            "job": f"/v1/training-jobs/{info.job_id}",
-        },
     }
 
 

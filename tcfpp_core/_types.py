@@ -18,6 +18,3 @@ HSignature: TypeAlias = tuple[int, ...]
 
 FloatArray: TypeAlias = npt.NDArray[np.float64]
 """A float64 numpy array."""
-
-JSONDict: TypeAlias = dict[str, object]
-"""A decoded JSON object."""

@@ -267,7 +267,7 @@ def parse_point(value: object, where: str) -> Point:
     return (_number(value[0], f"{where}[0]"), _number(value[1], f"{where}[1]"))
 
 
-def _parse_pose(value: object, where: str, *, theta_allowed: bool = True) -> Pose:
+def _parse_pose(value: object, where: str) -> Pose:
     obj = _require_mapping(value, where)
     _reject_unknown(obj, {"x", "y", "theta"}, where)
     x = _number(_get(obj, "x", where), f"{where}.x")

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 from tcfpp_core.maps import list_maps, load_map_dict
 from tcfpp_core.problem import problem_from_dict
@@ -69,3 +72,24 @@ def test_bad_option_exits_2_with_one_line() -> None:
     assert r.returncode == 2
     assert r.stdout == ""
     assert len(r.stderr.splitlines()) == 1
+
+
+@pytest.mark.parametrize("args", [("maps",), ("maps", "dots-1"), ("maps", "--table")])
+def test_a_reader_closing_stdout_early_ends_the_command_quietly(args: tuple[str, ...]) -> None:
+    # ``tcfpp maps | head``: the reader is gone before the first write (its end of the pipe
+    # is closed before the command starts), so every write meets a broken pipe.
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        r = subprocess.run(
+            [sys.executable, "-m", "cli.main", *args],
+            cwd=REPO,
+            stdout=write_end,
+            stderr=subprocess.PIPE,
+            text=True,
+            timeout=60,
+        )
+    finally:
+        os.close(write_end)
+    assert r.stderr == ""
+    assert r.returncode == 141  # 128 + SIGPIPE, as a shell reports for `yes | head`

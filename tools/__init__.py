@@ -1,1 +1,1 @@
-"""Developer tools beside the product (not installed): they may import the core, never the reverse."""
+"""Developer tools beside the product, not installed: they import the core, never the reverse."""

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import redis
 from celery import Celery
 
 from services.settings import ServiceSettings
@@ -63,10 +64,18 @@ def make_celery(settings: ServiceSettings, **worker_conf: Any) -> Celery:
 
 
 class CeleryDispatcher:
-    """Publishes a job's message (:class:`services.dispatch.Dispatcher` over Celery)."""
+    """:class:`services.dispatch.Dispatcher` over Celery: publishes a job's message, pings the
+    workers and counts the messages waiting.
 
-    def __init__(self, app: Celery) -> None:
+    Args:
+        app: the Celery app from :func:`make_celery` (its queue and key prefix say where
+            the messages are).
+        redis_client: a client of the broker's Redis, for :meth:`queue_depth`.
+    """
+
+    def __init__(self, app: Celery, redis_client: redis.Redis) -> None:
         self._app = app
+        self._redis = redis_client
 
     def enqueue(self, job_id: str, *, soft_time_limit_s: float, time_limit_s: float) -> None:
         """Publish ``train_policy_task(job_id)`` with the job's time limits."""
@@ -80,16 +89,18 @@ class CeleryDispatcher:
         )
 
     def ping(self, timeout_s: float = 1.0) -> int:
-        """How many workers answered a ping within ``timeout_s``."""
+        """How many workers answered a ping within ``timeout_s`` [s]."""
         replies = self._app.control.ping(timeout=timeout_s, limit=1)
         return len(replies or [])
 
-    def queue_depth(self, redis_client: Any, settings: ServiceSettings) -> int:
+    def queue_depth(self) -> int:
         """Messages waiting in the training queue (all priority sub-queues)."""
-        prefix = settings.key_prefix + "celery:"
+        conf = self._app.conf
+        prefix = conf.broker_transport_options["global_keyprefix"]
+        queue = conf.task_default_queue
         sep = "\x06\x16"
-        names = [settings.queue] + [f"{settings.queue}{sep}{p}" for p in (3, 6, 9)]
-        pipe = redis_client.pipeline(transaction=False)
+        names = [queue] + [f"{queue}{sep}{p}" for p in (3, 6, 9)]
+        pipe = self._redis.pipeline(transaction=False)
         for n in names:
             pipe.llen(prefix + n)
         return int(sum(pipe.execute()))

@@ -14,6 +14,7 @@ from celery import signals
 from celery.exceptions import SoftTimeLimitExceeded
 
 from services.context import ServiceContext
+from services.recovery import requeue_lost_jobs
 from services.training import fail_timed_out, run_training_job
 from worker.celery_app import TASK_NAME, CeleryDispatcher, make_celery
 from worker.settings import WorkerSettings
@@ -87,16 +88,7 @@ def _limit_threads(**_: Any) -> None:
 
 def _reap_once() -> None:
     ctx = _context()
-    dispatcher = CeleryDispatcher(app)
-    for job_id in ctx.jobs.lost_jobs():
-        rec = ctx.jobs.get(job_id, None)
-        _log.warning("job %s lost its worker or message; publishing it again", job_id)
-        dispatcher.enqueue(
-            job_id,
-            soft_time_limit_s=rec.time_limit_s,
-            time_limit_s=rec.time_limit_s + settings.hard_limit_margin_s,
-        )
-        ctx.jobs.mark_dispatched(job_id)
+    requeue_lost_jobs(ctx, CeleryDispatcher(app, ctx.redis))
 
 
 def _reaper_loop(stop: threading.Event) -> None:

@@ -9,6 +9,8 @@ from fastapi import APIRouter, Request, Response
 from fastapi.responses import JSONResponse
 from prometheus_client import CONTENT_TYPE_LATEST, generate_latest
 
+from api.deps import Dispatch
+
 router = APIRouter(tags=["operations"])
 
 
@@ -19,7 +21,7 @@ def healthz() -> dict[str, str]:
 
 
 @router.get("/readyz", summary="Readiness", responses={503: {"description": "not ready"}})
-def readyz(request: Request) -> Response:
+def readyz(request: Request, dispatcher: Dispatch) -> Response:
     """Redis answers a ping and at least one worker answers a Celery ping."""
     state = request.app.state
     cached: tuple[float, int, dict[str, Any]] | None = getattr(state, "ready_cache", None)
@@ -34,7 +36,7 @@ def readyz(request: Request) -> Response:
     workers = 0
     if checks["redis"]:
         try:
-            workers = state.dispatcher.ping(timeout_s=state.settings.readiness_timeout_s)
+            workers = dispatcher.ping(timeout_s=state.settings.readiness_timeout_s)
         except Exception as exc:
             checks["workers_error"] = str(exc)
     checks["workers"] = workers

@@ -7,6 +7,7 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Body, Request, Response
 
 from api.deps import Ctx, Tenant, require_json
+from api.links import with_policy_links
 from api.schemas import PolicyOut, RolloutIn
 from services import policies
 
@@ -16,7 +17,7 @@ router = APIRouter(prefix="/v1/policies", tags=["policies"])
 @router.get("/{policy_id}", response_model=PolicyOut, summary="Describe a policy")
 def get_policy(policy_id: str, ctx: Ctx, tenant: Tenant) -> dict[str, Any]:
     """Its sha256, size, training parameters and provenance."""
-    return policies.get_policy(ctx, tenant=tenant, policy_id=policy_id)
+    return with_policy_links(policies.get_policy(ctx, tenant=tenant, policy_id=policy_id))
 
 
 @router.get(

@@ -7,6 +7,7 @@ from typing import Annotated, Any, Literal
 from fastapi import APIRouter, Depends, Header, Query, Response
 
 from api.deps import Ctx, Dispatch, Settings, Tenant, require_json
+from api.links import with_job_links
 from api.schemas import TrainingJobIn, TrainingJobList, TrainingJobOut
 from services import jobs
 
@@ -40,6 +41,7 @@ def submit(
         idempotency_key=idempotency_key,
         max_active=settings.max_active_jobs_per_tenant,
     )
+    view = with_job_links(view)
     response.headers["Location"] = view["links"]["self"]
     if not created:
         response.headers["Idempotent-Replayed"] = "true"
@@ -55,16 +57,17 @@ def list_jobs(
     page_token: Annotated[str | None, Query(max_length=200)] = None,
 ) -> dict[str, Any]:
     """The caller's jobs, newest first; pass ``next_page_token`` back for the next page."""
-    return jobs.list_jobs(ctx, tenant=tenant, status=status, limit=limit, page_token=page_token)
+    page = jobs.list_jobs(ctx, tenant=tenant, status=status, limit=limit, page_token=page_token)
+    return {**page, "items": [with_job_links(v) for v in page["items"]]}
 
 
 @router.get("/{job_id}", response_model=TrainingJobOut, summary="Get a training job")
 def get_job(job_id: str, ctx: Ctx, tenant: Tenant) -> dict[str, Any]:
     """Status, progress, reference path, and the result or error once finished."""
-    return jobs.get_job(ctx, tenant=tenant, job_id=job_id)
+    return with_job_links(jobs.get_job(ctx, tenant=tenant, job_id=job_id))
 
 
 @router.delete("/{job_id}", response_model=TrainingJobOut, summary="Cancel a training job")
 def cancel_job(job_id: str, ctx: Ctx, tenant: Tenant) -> dict[str, Any]:
     """A queued job ends cancelled at once; a running one stops at its next progress check."""
-    return jobs.cancel_job(ctx, tenant=tenant, job_id=job_id)
+    return with_job_links(jobs.cancel_job(ctx, tenant=tenant, job_id=job_id))

@@ -104,3 +104,29 @@ def test_embedded_serve_runs_all_three_stops_cleanly_and_persists(tmp_path: Path
     finally:
         assert _stop(proc, signal.SIGTERM) == 0
     assert not _port_open(port2) and not _port_open(_redis_port(log))
+
+
+def test_a_second_serve_on_a_data_dir_in_use_fails_with_one_line(tmp_path: Path) -> None:
+    data, log = tmp_path / "data", tmp_path / "serve.log"
+    port = _free_port()
+    first = _serve(data, port, log)
+    try:
+        env = {k: v for k, v in os.environ.items() if not k.startswith("TCFPP_")}
+        args = ["serve", "--data-dir", str(data), "--port", str(_free_port())]
+        second = subprocess.run(
+            [sys.executable, "-m", "cli.main", *args],
+            cwd=ROOT,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+        assert second.returncode == 2, second.stderr
+        assert second.stdout == ""
+        lines = second.stderr.splitlines()
+        assert len(lines) == 1, second.stderr
+        assert str(data) in lines[0] and "--data-dir" in lines[0]
+        # the first one is untouched
+        assert httpx.get(f"http://127.0.0.1:{port}/readyz", timeout=10).status_code == 200
+    finally:
+        assert _stop(first, signal.SIGTERM) == 0, log.read_text()[-3000:]

@@ -156,3 +156,33 @@ def test_reaper_publishes_a_queued_job_whose_message_was_never_sent(store: Any) 
     assert js.lost_jobs(undispatched_after_s=0) == [job]
     js.mark_dispatched(job)
     assert js.lost_jobs(undispatched_after_s=0) == []
+
+
+def test_requeue_lost_jobs_publishes_each_lost_job_once_with_its_limits(redis_url: str) -> None:
+    from services.context import ServiceContext
+    from services.recovery import requeue_lost_jobs
+    from services.settings import ServiceSettings
+
+    class Recording:
+        def __init__(self) -> None:
+            self.sent: list[tuple[str, float, float]] = []
+
+        def enqueue(self, job_id: str, *, soft_time_limit_s: float, time_limit_s: float) -> None:
+            self.sent.append((job_id, soft_time_limit_s, time_limit_s))
+
+    prefix = f"tcfpp-test-recovery-{uuid.uuid4().hex[:8]}:"
+    ctx = ServiceContext.from_settings(ServiceSettings(redis_url=redis_url, key_prefix=prefix))
+    try:
+        lost, published = _create(ctx.jobs), _create(ctx.jobs)
+        ctx.jobs.mark_dispatched(published)
+        rec = Recording()
+        assert requeue_lost_jobs(ctx, rec, undispatched_after_s=0) == [lost]
+        margin = ctx.settings.hard_limit_margin_s
+        assert rec.sent == [(lost, 60.0, 60.0 + margin)]
+        # marked published: the next sweep leaves it alone
+        assert requeue_lost_jobs(ctx, rec, undispatched_after_s=0) == []
+        assert len(rec.sent) == 1
+    finally:
+        keys = list(ctx.redis.scan_iter(match=prefix + "*"))
+        if keys:
+            ctx.redis.delete(*keys)

@@ -24,7 +24,15 @@ from typing import IO
 
 import redis
 
-__all__ = ["EmbeddedRedis", "Supervisor", "default_data_dir", "free_port"]
+__all__ = ["DataDirInUse", "EmbeddedRedis", "Supervisor", "default_data_dir", "free_port"]
+
+
+class DataDirInUse(RuntimeError):
+    """Another process holds the data directory's lock (another ``tcfpp serve``)."""
+
+    def __init__(self, data_dir: Path) -> None:
+        super().__init__(f"another tcfpp serve is using {data_dir}")
+        self.data_dir = data_dir
 
 
 def default_data_dir() -> Path:
@@ -53,7 +61,8 @@ def _redis_executable() -> str:
 class EmbeddedRedis:
     """A private ``redis-server`` on 127.0.0.1 with append-only persistence in ``data_dir``.
 
-    Only one may use a data directory at a time (an exclusive lock on ``data_dir/lock``).
+    Only one may use a data directory at a time (an exclusive lock on ``data_dir/lock``;
+    :meth:`start` raises :class:`DataDirInUse` if another process holds it).
     """
 
     data_dir: Path
@@ -74,7 +83,7 @@ class EmbeddedRedis:
             fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             lock.close()
-            raise RuntimeError(f"another tcfpp serve is using {self.data_dir}") from None
+            raise DataDirInUse(self.data_dir) from None
         self._lock = lock
         self.port = self.port or free_port()
         args = [
