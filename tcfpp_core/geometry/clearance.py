@@ -13,6 +13,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Protocol
 
 import numpy as np
 import shapely
@@ -21,9 +22,27 @@ from shapely.geometry import Point as ShapelyPoint
 from shapely.geometry.base import BaseGeometry
 
 from tcfpp_core._types import FloatArray, Point
-from tcfpp_core.problem import WorldMap
 
-__all__ = ["ClearanceField", "clearance_field", "path_clearance"]
+__all__ = ["ClearanceField", "MapLike", "clearance_field", "path_clearance"]
+
+
+class MapLike(Protocol):
+    """What the field needs of a map (``tcfpp_core.problem.WorldMap`` is one): the box
+    ``[0, width] x [0, height]`` [m] and the obstacles as shapely polygons. Hashable, so
+    that fields are cached per map. The geometry layer sits below the problem model and
+    does not import it."""
+
+    @property
+    def width(self) -> float: ...
+
+    @property
+    def height(self) -> float: ...
+
+    @property
+    def shapes(self) -> tuple[BaseGeometry, ...]: ...
+
+    def __hash__(self) -> int: ...
+
 
 _FIELD_CACHE_SIZE = 64
 
@@ -63,7 +82,7 @@ class ClearanceField:
 
 
 @lru_cache(maxsize=_FIELD_CACHE_SIZE)
-def clearance_field(wmap: WorldMap) -> ClearanceField:
+def clearance_field(wmap: MapLike) -> ClearanceField:
     """The (cached) clearance field of ``wmap``: its obstacles united with the walls.
 
     The walls are the frame ``[-m, W + m] x [-m, H + m]`` minus the map box, ``m = W + H``;
@@ -75,7 +94,7 @@ def clearance_field(wmap: WorldMap) -> ClearanceField:
     return ClearanceField(shapely.union_all([walls, *wmap.shapes]))
 
 
-def path_clearance(wmap: WorldMap, path: Sequence[Point]) -> float:
+def path_clearance(wmap: MapLike, path: Sequence[Point]) -> float:
     """Least distance [m] from ``path`` to an obstacle or a wall of ``wmap``.
 
     A disc of radius ``r`` following ``path`` stays clear of every obstacle and inside the
