@@ -8,9 +8,9 @@ given or reference path (red), and from a trace the tracked path (blue) and a fe
 snapshots of the robot and its cable (as Fig. 5 A–C). Steps with a contact are marked on
 the tracked path: cable–obstacle (Eq. 8) orange, cable–robot (Eq. 9) purple.
 
-matplotlib is imported inside :func:`render_png` only, and drawn through its
-object-oriented API on an Agg canvas (no pyplot, no global backend switch), so the
-function is safe in a headless worker and in threads.
+matplotlib is imported only inside the drawing functions (never when this module is
+imported), and drawn through its object-oriented API on an Agg canvas (no pyplot, no
+global backend switch), so :func:`render_png` is safe in a headless worker and in threads.
 """
 
 from __future__ import annotations
@@ -19,11 +19,16 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from tcfpp_core._types import Point, Polyline
 from tcfpp_core.exceptions import InvalidOption, InvalidPath
 from tcfpp_core.problem import Pose, Problem, Rectangle
+
+if TYPE_CHECKING:  # pragma: no cover - annotations only; matplotlib is imported lazily
+    from matplotlib.artist import Artist
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 __all__ = ["RenderOptions", "TraceView", "render_png", "trace_from_dict"]
 
@@ -121,6 +126,10 @@ def _first(obj: Mapping[str, Any], keys: Sequence[str]) -> str | None:
     return next((k for k in keys if k in obj), None)
 
 
+_Columns = tuple[list[Pose], list[Polyline], dict[str, list[bool]]]
+"""Poses, cables and contact flags read from a trace, before the common checks."""
+
+
 def trace_from_dict(data: object, where: str = "trace") -> TraceView:
     """Read the picture's view of a trace JSON (``tcfpp simulate --trace``).
 
@@ -136,54 +145,9 @@ def trace_from_dict(data: object, where: str = "trace") -> TraceView:
     if not isinstance(data, Mapping):
         raise InvalidPath("the trace must be a JSON object", where)
     if "steps" in data:
-        steps = data["steps"]
-        if isinstance(steps, str | bytes) or not isinstance(steps, Sequence):
-            raise InvalidPath("must be a list of steps", f"{where}.steps")
-        poses: list[Pose] = []
-        cables: list[Polyline] = []
-        flags: dict[str, list[bool]] = {}
-        for i, step in enumerate(steps):
-            sw = f"{where}.steps[{i}]"
-            if not isinstance(step, Mapping):
-                raise InvalidPath("must be an object", sw)
-            pk = _first(step, ("pose", "robot"))
-            poses.append(_pose(step[pk] if pk else step, f"{sw}.{pk}" if pk else sw))
-            ck = _first(step, ("cable", "cable_nodes", "nodes"))
-            if ck is not None:
-                cables.append(_polyline(step[ck], f"{sw}.{ck}"))
-            fk = _first(step, ("contacts", "flags"))
-            fobj = step[fk] if fk is not None and isinstance(step[fk], Mapping) else step
-            for key in _CONTACT_KEYS:
-                if key in fobj:
-                    flags.setdefault(key, []).append(bool(fobj[key]))
-        if cables and len(cables) != len(poses):
-            raise InvalidPath("every step must record the cable, or none", f"{where}.steps")
+        poses, cables, flags = _read_steps(data["steps"], f"{where}.steps")
     else:
-        pk = _first(data, ("poses", "pose", "robot"))
-        if pk is None:
-            raise InvalidPath("missing required field 'steps' (or 'poses')", f"{where}.steps")
-        raw = data[pk]
-        if isinstance(raw, str | bytes) or not isinstance(raw, Sequence):
-            raise InvalidPath("must be a list of poses", f"{where}.{pk}")
-        poses = [_pose(p, f"{where}.{pk}[{i}]") for i, p in enumerate(raw)]
-        ck = _first(data, ("cables", "cable", "cable_nodes", "nodes"))
-        cables = []
-        if ck is not None:
-            rawc = data[ck]
-            if isinstance(rawc, str | bytes) or not isinstance(rawc, Sequence):
-                raise InvalidPath("must be a list of cables", f"{where}.{ck}")
-            cables = [_polyline(c, f"{where}.{ck}[{i}]") for i, c in enumerate(rawc)]
-            if len(cables) != len(poses):
-                raise InvalidPath("must have one cable per pose", f"{where}.{ck}")
-        fk = _first(data, ("contacts", "flags"))
-        fobj = data[fk] if fk is not None and isinstance(data[fk], Mapping) else data
-        flags = {}
-        for key in _CONTACT_KEYS:
-            if key in fobj:
-                col = fobj[key]
-                if isinstance(col, str | bytes) or not isinstance(col, Sequence):
-                    raise InvalidPath("must be a list of booleans", f"{where}.{key}")
-                flags[key] = [bool(b) for b in col]
+        poses, cables, flags = _read_columns(data, where)
     for key, col in flags.items():
         if len(col) != len(poses):
             raise InvalidPath("must have one flag per step", f"{where}.{key}")
@@ -194,6 +158,62 @@ def trace_from_dict(data: object, where: str = "trace") -> TraceView:
         cables=tuple(cables),
         flags={k: tuple(v) for k, v in flags.items()},
     )
+
+
+def _read_steps(steps: object, where: str) -> _Columns:
+    """The ``{"steps": [{...}, ...]}`` shape; ``where`` names the steps list."""
+    if isinstance(steps, str | bytes) or not isinstance(steps, Sequence):
+        raise InvalidPath("must be a list of steps", where)
+    poses: list[Pose] = []
+    cables: list[Polyline] = []
+    flags: dict[str, list[bool]] = {}
+    for i, step in enumerate(steps):
+        sw = f"{where}[{i}]"
+        if not isinstance(step, Mapping):
+            raise InvalidPath("must be an object", sw)
+        pk = _first(step, ("pose", "robot"))
+        poses.append(_pose(step[pk] if pk else step, f"{sw}.{pk}" if pk else sw))
+        ck = _first(step, ("cable", "cable_nodes", "nodes"))
+        if ck is not None:
+            cables.append(_polyline(step[ck], f"{sw}.{ck}"))
+        fk = _first(step, ("contacts", "flags"))
+        fobj = step[fk] if fk is not None and isinstance(step[fk], Mapping) else step
+        for key in _CONTACT_KEYS:
+            if key in fobj:
+                flags.setdefault(key, []).append(bool(fobj[key]))
+    if cables and len(cables) != len(poses):
+        raise InvalidPath("every step must record the cable, or none", where)
+    return poses, cables, flags
+
+
+def _read_columns(data: Mapping[str, Any], where: str) -> _Columns:
+    """The parallel-lists shape ``{"poses": [...], "cables": [...], "<flag>": [...]}``."""
+    pk = _first(data, ("poses", "pose", "robot"))
+    if pk is None:
+        raise InvalidPath("missing required field 'steps' (or 'poses')", f"{where}.steps")
+    raw = data[pk]
+    if isinstance(raw, str | bytes) or not isinstance(raw, Sequence):
+        raise InvalidPath("must be a list of poses", f"{where}.{pk}")
+    poses = [_pose(p, f"{where}.{pk}[{i}]") for i, p in enumerate(raw)]
+    ck = _first(data, ("cables", "cable", "cable_nodes", "nodes"))
+    cables: list[Polyline] = []
+    if ck is not None:
+        rawc = data[ck]
+        if isinstance(rawc, str | bytes) or not isinstance(rawc, Sequence):
+            raise InvalidPath("must be a list of cables", f"{where}.{ck}")
+        cables = [_polyline(c, f"{where}.{ck}[{i}]") for i, c in enumerate(rawc)]
+        if len(cables) != len(poses):
+            raise InvalidPath("must have one cable per pose", f"{where}.{ck}")
+    fk = _first(data, ("contacts", "flags"))
+    fobj = data[fk] if fk is not None and isinstance(data[fk], Mapping) else data
+    flags: dict[str, list[bool]] = {}
+    for key in _CONTACT_KEYS:
+        if key in fobj:
+            col = fobj[key]
+            if isinstance(col, str | bytes) or not isinstance(col, Sequence):
+                raise InvalidPath("must be a list of booleans", f"{where}.{key}")
+            flags[key] = [bool(b) for b in col]
+    return poses, cables, flags
 
 
 # ---------------------------------------------------------------------------------------
@@ -234,23 +254,44 @@ def render_png(
         The path of the written file. The image is exactly ``options.width`` x
         ``options.height`` pixels.
     """
+    fig, ax = _new_figure(options)
+    fs = _font_size(options)
+    # Artists of equal zorder are drawn in the order they are added: keep this order.
+    _draw_map(ax, problem, options.rays, fs)
+    _draw_cable_start_goal(ax, problem)
+    handles = _problem_handles(problem, options.rays)
+    drawn = ([("path", path)] if path is not None else []) + list(paths)
+    handles += _draw_paths(ax, drawn)
+    if trace is not None:
+        handles += _draw_tracked_path(ax, trace)
+        handles += _draw_snapshots(ax, trace, problem.robot.radius, options.snapshots)
+    _frame_axes(ax, problem, options.title, fs)
+    return _legend_and_save(fig, ax, handles, fs, Path(out), options.dpi)
+
+
+def _new_figure(o: RenderOptions) -> tuple[Figure, Axes]:
+    """A figure of exactly ``o.width`` x ``o.height`` pixels on an Agg canvas, one axes."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Circle, Patch
+
+    fig = Figure(figsize=(o.width / o.dpi, o.height / o.dpi), dpi=o.dpi)
+    FigureCanvasAgg(fig)
+    return fig, fig.add_subplot(1, 1, 1)
+
+
+def _font_size(o: RenderOptions) -> float:
+    """Base font size [pt]: 9 pt on an 800 px image, scaled with it, within 6-11 pt."""
+    return max(6.0, min(11.0, 9.0 * min(o.width, o.height) / 800.0))
+
+
+def _draw_map(ax: Axes, problem: Problem, rays: bool, fs: float) -> None:
+    """The map edges (walls), the obstacles and, if ``rays``, their rays and 1-based ids."""
+    from matplotlib.patches import Patch
     from matplotlib.patches import Polygon as MplPolygon
     from matplotlib.patches import Rectangle as MplRectangle
     from matplotlib.patheffects import withStroke
 
-    o = options
-    fig = Figure(figsize=(o.width / o.dpi, o.height / o.dpi), dpi=o.dpi)
-    FigureCanvasAgg(fig)
-    ax = fig.add_subplot(1, 1, 1)
     w, h = problem.map.width, problem.map.height
-    r = problem.robot.radius
-    fs = max(6.0, min(11.0, 9.0 * min(o.width, o.height) / 800.0))
-
-    # map: the edges are walls
     ax.add_patch(MplRectangle((0, 0), w, h, fill=False, lw=2.0, ec="black", zorder=5))
     for k, (ob, anchor) in enumerate(zip(problem.map.obstacles, problem.map.anchors, strict=True)):
         patch: Patch
@@ -262,7 +303,7 @@ def render_png(
             patch = MplPolygon(ob.vertices, closed=True, fc="0.45", ec="0.15")
         patch.set_zorder(2)
         ax.add_patch(patch)
-        if o.rays:
+        if rays:
             ax.plot(
                 [anchor[0], anchor[0]],
                 [anchor[1], h],
@@ -287,9 +328,15 @@ def render_png(
                 path_effects=[withStroke(linewidth=2.0, foreground="black")],
             )
 
-    # current cable, base, start (robot disc + heading), goal flag
-    cable = problem.cable_polyline
-    ax.plot(*zip(*cable, strict=True), color="0.55", lw=1.6, zorder=3)
+
+def _draw_cable_start_goal(ax: Axes, problem: Problem) -> None:
+    """The problem's current cable, the start (robot disc and heading), the goal flag and
+    the cable base."""
+    from matplotlib.patches import Circle
+    from matplotlib.patches import Polygon as MplPolygon
+
+    r = problem.robot.radius
+    ax.plot(*zip(*problem.cable_polyline, strict=True), color="0.55", lw=1.6, zorder=3)
     s = problem.start
     ax.add_patch(Circle(s.xy, r, fill=False, ec="tab:blue", lw=1.2, zorder=4))
     ax.plot(
@@ -315,88 +362,99 @@ def render_png(
     ax.plot(*g.xy, "o", color="red", ms=4, zorder=7)
     ax.plot(*problem.cable.base, "o", color="tab:green", ms=7, mec="darkgreen", zorder=7)
 
-    handles = [
+
+def _problem_handles(problem: Problem, rays: bool) -> list[Artist]:
+    """Legend entries of :func:`_draw_cable_start_goal` and :func:`_draw_map`."""
+    from matplotlib.lines import Line2D
+
+    handles: list[Artist] = [
         Line2D([], [], marker="o", ls="", color="tab:blue", label="start"),
         Line2D([], [], marker=">", ls="", color="red", label="goal"),
         Line2D([], [], marker="o", ls="", color="tab:green", label="cable base"),
         Line2D([], [], color="0.55", lw=1.6, label="cable"),
     ]
-    if o.rays and problem.map.obstacles:
+    if rays and problem.map.obstacles:
         handles.append(Line2D([], [], color="tab:cyan", ls="--", lw=0.8, label="h-signature rays"))
+    return handles
 
-    drawn = ([("path", path)] if path is not None else []) + list(paths)
+
+def _draw_paths(ax: Axes, drawn: Sequence[tuple[str, Sequence[Point]]]) -> list[Artist]:
+    """Each ``(label, path)`` with its waypoints, in :data:`_PATH_COLOURS` order; returns
+    their legend entries."""
+    from matplotlib.lines import Line2D
+
+    handles: list[Artist] = []
     for j, (label, pts) in enumerate(drawn):
         colour = _PATH_COLOURS[j % len(_PATH_COLOURS)]
         ax.plot(*zip(*pts, strict=True), "-o", color=colour, lw=1.8, ms=3, zorder=5)
         handles.append(Line2D([], [], color=colour, lw=1.8, marker="o", ms=3, label=label))
+    return handles
 
-    if trace is not None:
-        xs = [p.x for p in trace.poses]
-        ys = [p.y for p in trace.poses]
-        # dashed, so that the given path stays visible underneath where they coincide
-        ax.plot(xs, ys, color="tab:blue", lw=1.3, ls=(0, (4, 2)), zorder=6)
-        handles.append(
-            Line2D([], [], color="tab:blue", lw=1.3, ls=(0, (4, 2)), label="tracked path")
-        )
-        for key, colour, label in (
-            ("cable_obstacle", "tab:orange", "cable–obstacle contact"),
-            ("cable_robot", "tab:purple", "cable–robot contact"),
-        ):
-            hits = [i for i, b in enumerate(trace.flags.get(key, ())) if b]
-            if hits:
-                ax.plot(
-                    [xs[i] for i in hits],
-                    [ys[i] for i in hits],
-                    ".",
-                    color=colour,
-                    ms=4,
-                    zorder=6,
-                )
-                handles.append(Line2D([], [], marker=".", ls="", color=colour, label=label))
-        snaps = _snapshot_indices(len(trace.poses), o.snapshots)
-        for j, i in enumerate(snaps):
-            alpha = 0.35 + 0.65 * (j + 1) / len(snaps)
-            p = trace.poses[i]
-            if trace.cables:
-                ax.plot(
-                    *zip(*trace.cables[i], strict=True),
-                    color="0.35",
-                    lw=1.0,
-                    alpha=alpha,
-                    zorder=4,
-                )
-            ax.add_patch(
-                Circle(
-                    (p.x, p.y),
-                    r,
-                    fc=(0.12, 0.47, 0.71, 0.2 * alpha),
-                    ec=(0.0, 0.0, 0.5, alpha),
-                    lw=1.0,
-                    zorder=4,
-                )
-            )
+
+def _draw_tracked_path(ax: Axes, trace: TraceView) -> list[Artist]:
+    """The tracked path (blue, dashed) and its steps with a cable–obstacle (Eq. 8, orange)
+    or cable–robot (Eq. 9, purple) contact; returns their legend entries."""
+    from matplotlib.lines import Line2D
+
+    xs = [p.x for p in trace.poses]
+    ys = [p.y for p in trace.poses]
+    # dashed, so that the given path stays visible underneath where they coincide
+    ax.plot(xs, ys, color="tab:blue", lw=1.3, ls=(0, (4, 2)), zorder=6)
+    handles: list[Artist] = [
+        Line2D([], [], color="tab:blue", lw=1.3, ls=(0, (4, 2)), label="tracked path")
+    ]
+    for key, colour, label in (
+        ("cable_obstacle", "tab:orange", "cable–obstacle contact"),
+        ("cable_robot", "tab:purple", "cable–robot contact"),
+    ):
+        hits = [i for i, b in enumerate(trace.flags.get(key, ())) if b]
+        if hits:
+            ax.plot([xs[i] for i in hits], [ys[i] for i in hits], ".", color=colour, ms=4, zorder=6)
+            handles.append(Line2D([], [], marker=".", ls="", color=colour, label=label))
+    return handles
+
+
+def _draw_snapshots(ax: Axes, trace: TraceView, r: float, k: int) -> list[Artist]:
+    """``k`` robot (radius ``r`` [m]) + cable snapshots spread over the trace, the later
+    ones darker (as the paper's Fig. 5 A–C); returns their legend entry."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Circle
+
+    snaps = _snapshot_indices(len(trace.poses), k)
+    for j, i in enumerate(snaps):
+        alpha = 0.35 + 0.65 * (j + 1) / len(snaps)
+        p = trace.poses[i]
+        if trace.cables:
             ax.plot(
-                [p.x, p.x + r * math.cos(p.theta)],
-                [p.y, p.y + r * math.sin(p.theta)],
-                color="navy",
+                *zip(*trace.cables[i], strict=True), color="0.35", lw=1.0, alpha=alpha, zorder=4
+            )
+        ax.add_patch(
+            Circle(
+                (p.x, p.y),
+                r,
+                fc=(0.12, 0.47, 0.71, 0.2 * alpha),
+                ec=(0.0, 0.0, 0.5, alpha),
                 lw=1.0,
-                alpha=alpha,
                 zorder=4,
             )
-        if snaps:
-            handles.append(
-                Line2D(
-                    [],
-                    [],
-                    marker="o",
-                    ls="",
-                    color="tab:blue",
-                    alpha=0.4,
-                    ms=9,
-                    label="robot + cable snapshots",
-                )
-            )
+        )
+        ax.plot(
+            [p.x, p.x + r * math.cos(p.theta)],
+            [p.y, p.y + r * math.sin(p.theta)],
+            color="navy",
+            lw=1.0,
+            alpha=alpha,
+            zorder=4,
+        )
+    if not snaps:
+        return []
+    label = "robot + cable snapshots"
+    return [Line2D([], [], marker="o", ls="", color="tab:blue", alpha=0.4, ms=9, label=label)]
 
+
+def _frame_axes(ax: Axes, problem: Problem, title: str | None, fs: float) -> None:
+    """Limits (the map with a 2 % border), equal aspect, labels [m], grid and title."""
+    w, h = problem.map.width, problem.map.height
     ax.set_xlim(-0.02 * w, 1.02 * w)
     ax.set_ylim(-0.02 * h, 1.02 * h)
     ax.set_aspect("equal")
@@ -404,11 +462,16 @@ def render_png(
     ax.set_ylabel("y [m]", fontsize=fs)
     ax.tick_params(labelsize=fs * 0.9)
     ax.grid(alpha=0.2)
-    title = o.title
     if title is None:
         name = problem.name or "problem"
         title = f"{name} (Scenario {problem.scenario}, cable {problem.cable.length:g} m)"
     ax.set_title(title, fontsize=fs * 1.1)
+
+
+def _legend_and_save(
+    fig: Figure, ax: Axes, handles: list[Artist], fs: float, target: Path, dpi: int
+) -> Path:
+    """The legend below the axes, then the PNG written to ``target``."""
     ax.legend(
         handles=handles,
         loc="upper center",
@@ -418,6 +481,5 @@ def render_png(
         frameon=False,
     )
     fig.subplots_adjust(left=0.09, right=0.98, top=0.94, bottom=0.2)
-    target = Path(out)
-    fig.savefig(target, format="png", dpi=o.dpi)
+    fig.savefig(target, format="png", dpi=dpi)
     return target
