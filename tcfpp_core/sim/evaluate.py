@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from tcfpp_core._types import Point, Polyline
+from tcfpp_core._types import FloatArray, Point, Polyline
 from tcfpp_core.exceptions import InvalidOption
 from tcfpp_core.problem import Problem
 from tcfpp_core.sim.metrics import Metrics, per_minute
@@ -91,20 +91,6 @@ def default_time_limit(length: float, params: SimParams) -> float:
     return min(3.0 * length / params.speed + 30.0, MAX_TIME_LIMIT)
 
 
-def _trace_step(sim: TetheredSim, t: float, flags: StepFlags) -> dict[str, Any]:
-    nodes = np.round(sim.nodes[: sim.n], _ROUND).tolist()
-    return {
-        "t": round(t, 6),
-        "pose": [round(float(v), _ROUND) for v in sim.pose],
-        "cable": nodes,
-        "cable_obstacle": bool(flags.cable_obstacle),
-        "cable_robot": bool(flags.cable_robot),
-        "robot_obstacle": bool(flags.robot_obstacle),
-        "out_of_map": bool(flags.out_of_map),
-        "tether_limit": bool(flags.tether_limit),
-    }
-
-
 def evaluate_path(
     problem: Problem,
     path: Sequence[Point],
@@ -127,35 +113,74 @@ def evaluate_path(
     if not isinstance(params, SimParams):
         raise InvalidOption("must be a SimParams (see sim_params_from_dict)", "params")
     pts = validate_path(path, problem.map, "path")
-    arr = np.asarray(pts, dtype=np.float64)
     length = path_length(pts)
     sim = TetheredSim(problem, params)
-    end = pts[-1]
-    tol = params.goal_tolerance
     max_steps = math.ceil(default_time_limit(length, params) / params.dt - 1e-9)
-    stride = max(1, math.ceil(max_steps / MAX_TRACE_STEPS))
-    trace_steps: list[dict[str, Any]] | None = None
-    pending: StepFlags | None = None
+    recorder = None
     if record_trace:
-        trace_steps = [_trace_step(sim, 0.0, sim.contacts())]
-    pose = sim.pose
+        recorder = _TraceRecorder(sim, stride=max(1, math.ceil(max_steps / MAX_TRACE_STEPS)))
+    tally, termination = _track(sim, np.asarray(pts, dtype=np.float64), max_steps, recorder)
+    metrics = _metrics(problem, sim, tally, termination, length)
+    trace = recorder.finish(sim, tally.steps) if recorder is not None else None
+    return Evaluation(metrics, sim.cable, trace)
+
+
+@dataclass
+class _Tally:
+    """Running counts of one tracking run (the raw numbers behind :class:`Metrics`)."""
+
+    deployed_max: float
+    """Largest deployed cable length so far [m]."""
+    steps: int = 0
+    n_co: int = 0
+    n_cr: int = 0
+    n_robot_obstacle: int = 0
+    n_out_of_map: int = 0
+    tether_events: int = 0
+    stall: int = 0
+    """Consecutive tether-limited steps up to now."""
+    driven: float = 0.0
+    """Distance driven by the robot centre [m]."""
+
+    def add(self, flags: StepFlags, moved: float, deployed: float) -> None:
+        """Count one step that moved the centre ``moved`` [m] and left ``deployed`` [m]."""
+        self.steps += 1
+        self.n_co += flags.cable_obstacle
+        self.n_cr += flags.cable_robot
+        self.n_robot_obstacle += flags.robot_obstacle
+        self.n_out_of_map += flags.out_of_map
+        self.driven += moved
+        if flags.tether_limit:
+            self.tether_events += 1
+            self.stall += 1
+        else:
+            self.stall = 0
+        self.deployed_max = max(self.deployed_max, deployed)
+
+
+def _track(
+    sim: TetheredSim, path: FloatArray, max_steps: int, recorder: _TraceRecorder | None
+) -> tuple[_Tally, str]:
+    """Drive ``sim`` along ``path`` (``(n, 2)`` [m]) with pure pursuit until the centre is
+    within ``goal_tolerance`` of the last point (``"goal"``), ``max_steps`` steps are done
+    (``"time_limit"``) or the full-length cable has held the robot for
+    :data:`TETHER_STALL_STEPS` steps (``"tether_limit"``)."""
+    params = sim.params
+    ex, ey = float(path[-1, 0]), float(path[-1, 1])
+    pose = sim.pose  # updated in place by every step
+    tally = _Tally(deployed_max=sim.deployed_length)
     seg = 0
-    steps = n_co = n_cr = n_ro = n_out = tether = stall = 0
-    driven = 0.0
-    used = sim.deployed_length
-    termination = "time_limit"
     while True:
         x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
-        if math.hypot(x - end[0], y - end[1]) <= tol:
-            termination = "goal"
-            break
-        if steps >= max_steps:
-            break
+        if math.hypot(x - ex, y - ey) <= params.goal_tolerance:
+            return tally, "goal"
+        if tally.steps >= max_steps:
+            return tally, "time_limit"
         v, w, seg = pursuit_command(
             x,
             y,
             th,
-            arr,
+            path,
             seg,
             params.lookahead,
             params.speed,
@@ -163,58 +188,81 @@ def evaluate_path(
             params.turn_in_place_angle,
         )
         flags = sim.step(v, w)
-        steps += 1
-        n_co += flags.cable_obstacle
-        n_cr += flags.cable_robot
-        n_ro += flags.robot_obstacle
-        n_out += flags.out_of_map
-        driven += math.hypot(float(pose[0]) - x, float(pose[1]) - y)
-        if flags.tether_limit:
-            tether += 1
-            stall += 1
-        else:
-            stall = 0
-        used = max(used, sim.deployed_length)
-        if trace_steps is not None:
-            if steps % stride == 0:
-                trace_steps.append(_trace_step(sim, steps * params.dt, flags))
-            else:
-                pending = flags  # recorded at the end if this is the last step
-        if stall >= TETHER_STALL_STEPS:
-            termination = "tether_limit"
-            break
-    if trace_steps is not None and pending is not None and steps % stride != 0:
-        trace_steps.append(_trace_step(sim, steps * params.dt, pending))
-    time_s = steps * params.dt
-    fx, fy, fth = (float(v) for v in pose)
+        moved = math.hypot(float(pose[0]) - x, float(pose[1]) - y)
+        tally.add(flags, moved, sim.deployed_length)
+        if recorder is not None:
+            recorder.after_step(sim, tally.steps, flags)
+        if tally.stall >= TETHER_STALL_STEPS:
+            return tally, "tether_limit"
+
+
+def _metrics(
+    problem: Problem, sim: TetheredSim, tally: _Tally, termination: str, length: float
+) -> Metrics:
+    """The §6.2 metrics of a finished run of path length ``length`` [m]."""
+    time_s = tally.steps * sim.params.dt
+    fx, fy, fth = (float(v) for v in sim.pose)
     gx, gy = problem.goal.xy
-    metrics = Metrics(
+    return Metrics(
         path_length=length,
-        n_co_per_min=per_minute(n_co, time_s),
-        n_cr_per_min=per_minute(n_cr, time_s),
-        reached_goal=math.hypot(fx - gx, fy - gy) <= tol,
+        n_co_per_min=per_minute(tally.n_co, time_s),
+        n_cr_per_min=per_minute(tally.n_cr, time_s),
+        reached_goal=math.hypot(fx - gx, fy - gy) <= sim.params.goal_tolerance,
         time_s=time_s,
-        cable_length_used=used,
-        tether_limit_events=tether,
-        steps=steps,
-        n_co_steps=n_co,
-        n_cr_steps=n_cr,
-        robot_obstacle_steps=n_ro,
-        out_of_map_steps=n_out,
-        tracked_length=driven,
+        cable_length_used=tally.deployed_max,
+        tether_limit_events=tally.tether_events,
+        steps=tally.steps,
+        n_co_steps=tally.n_co,
+        n_cr_steps=tally.n_cr,
+        robot_obstacle_steps=tally.n_robot_obstacle,
+        out_of_map_steps=tally.n_out_of_map,
+        tracked_length=tally.driven,
         reached_path_end=termination == "goal",
         termination=termination,
         final_pose=(fx, fy, fth),
     )
-    trace = None
-    if trace_steps is not None:
-        trace = {
-            "dt": params.dt,
+
+
+class _TraceRecorder:
+    """Collects the trace of the module docstring: the initial state, every ``stride``-th
+    step, and the last step."""
+
+    def __init__(self, sim: TetheredSim, stride: int) -> None:
+        self.stride = stride
+        self.steps: list[dict[str, Any]] = [_trace_step(sim, 0.0, sim.contacts())]
+        self._pending: StepFlags | None = None  # flags of the latest unrecorded step
+
+    def after_step(self, sim: TetheredSim, step: int, flags: StepFlags) -> None:
+        """Record step number ``step`` (1-based) if it falls on the stride."""
+        if step % self.stride == 0:
+            self.steps.append(_trace_step(sim, step * sim.params.dt, flags))
+        else:
+            self._pending = flags
+
+    def finish(self, sim: TetheredSim, steps: int) -> dict[str, Any]:
+        """The trace JSON after ``steps`` steps, the last step recorded if it was not."""
+        if self._pending is not None and steps % self.stride != 0:
+            self.steps.append(_trace_step(sim, steps * sim.params.dt, self._pending))
+        return {
+            "dt": sim.params.dt,
             "robot_radius": sim.radius,
             "attach_offset": sim.offset,
-            "link_length": params.link_length,
+            "link_length": sim.params.link_length,
             "cable_length": sim.length,
-            "stride": stride,
-            "steps": trace_steps,
+            "stride": self.stride,
+            "steps": self.steps,
         }
-    return Evaluation(metrics, sim.cable, trace)
+
+
+def _trace_step(sim: TetheredSim, t: float, flags: StepFlags) -> dict[str, Any]:
+    nodes = np.round(sim.nodes[: sim.n], _ROUND).tolist()
+    return {
+        "t": round(t, 6),
+        "pose": [round(float(v), _ROUND) for v in sim.pose],
+        "cable": nodes,
+        "cable_obstacle": bool(flags.cable_obstacle),
+        "cable_robot": bool(flags.cable_robot),
+        "robot_obstacle": bool(flags.robot_obstacle),
+        "out_of_map": bool(flags.out_of_map),
+        "tether_limit": bool(flags.tether_limit),
+    }
