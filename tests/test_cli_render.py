@@ -8,10 +8,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from tcfpp_core.maps import load_map_dict, load_problem
 from tcfpp_core.sim.evaluate import evaluate_path
+from tcfpp_core.viz import RenderOptions, render_png, trace_from_dict
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -31,6 +33,13 @@ def png_size(path: Path) -> tuple[int, int]:
     assert head[:8] == b"\x89PNG\r\n\x1a\n" and head[12:16] == b"IHDR"
     w, h = struct.unpack(">II", head[16:24])
     return int(w), int(h)
+
+
+def same_pixels(a: Path, b: Path) -> bool:
+    """Whether two PNGs decode to the same pixels."""
+    from matplotlib.image import imread
+
+    return bool(np.array_equal(imread(str(a)), imread(str(b))))
 
 
 def one_line_exit_2(r: subprocess.CompletedProcess[str], *needles: str) -> None:
@@ -76,6 +85,17 @@ def test_render_problem_path_and_trace(tmp_path: Path, files: dict[str, Path]) -
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout) == {"out": str(out), "width": 640, "height": 480}
     assert png_size(out) == (640, 480)
+    # the command drew what the library draws from the same path, trace and options
+    pts = tuple(tuple(q) for q in json.loads(files["path"].read_text())["path"])
+    trace = trace_from_dict(json.loads(files["trace"].read_text()))
+    expected = render_png(
+        load_problem("dots-1"),
+        tmp_path / "expected.png",
+        paths=[("path", pts)],
+        trace=trace,
+        options=RenderOptions(640, 480, snapshots=4),
+    )
+    assert same_pixels(out, expected)
 
 
 def test_render_bundled_map_by_name_default_size(tmp_path: Path) -> None:
@@ -83,6 +103,10 @@ def test_render_bundled_map_by_name_default_size(tmp_path: Path) -> None:
     r = tcfpp("render", "complex-2", "--out", str(out), "--no-rays", "--title", "x")
     assert r.returncode == 0, r.stderr
     assert png_size(out) == (800, 800)
+    options = RenderOptions(rays=False, title="x")
+    expected = render_png(load_problem("complex-2"), tmp_path / "expected.png", options=options)
+    assert same_pixels(out, expected)
+    assert not same_pixels(out, render_png(load_problem("complex-2"), tmp_path / "rays.png"))
 
 
 def test_render_accepts_reference_path_output(tmp_path: Path, files: dict[str, Path]) -> None:
@@ -95,6 +119,12 @@ def test_render_accepts_reference_path_output(tmp_path: Path, files: dict[str, P
     r = tcfpp("render", str(files["problem"]), "--path", str(ref), "--out", str(out))
     assert r.returncode == 0, r.stderr
     assert png_size(out) == (800, 800)
+    expected = render_png(
+        load_problem("dots-1"),
+        tmp_path / "expected.png",
+        paths=[("reference path", ((1.0, 5.0), (9.0, 5.0)))],
+    )
+    assert same_pixels(out, expected)
 
 
 def test_render_compares_several_paths(tmp_path: Path, files: dict[str, Path]) -> None:
@@ -116,6 +146,13 @@ def test_render_compares_several_paths(tmp_path: Path, files: dict[str, Path]) -
     )
     assert r.returncode == 0, r.stderr
     assert png_size(out) == (800, 800)
+    pts = tuple(tuple(q) for q in json.loads(files["path"].read_text())["path"])
+    expected = render_png(
+        load_problem("dots-1"),
+        tmp_path / "expected.png",
+        paths=[("path", pts), ("dijkstra", ((1.0, 5.0), (1.0, 1.0), (9.0, 5.0)))],
+    )
+    assert same_pixels(out, expected)
     # a bad second path is still caught, naming the field
     other.write_text('{"path": [[1, 5]]}', encoding="utf-8")
     one_line_exit_2(

@@ -235,9 +235,10 @@ def test_end_to_end_tiny_run_and_resume(tmp_path: Path) -> None:
     assert {r["method"] for r in rows} == {"dijkstra", "voronoi", "tcfpp"}
     by = {r["method"]: r for r in rows}
     assert not by["dijkstra"]["error"], by["dijkstra"]["error"]
-    assert by["dijkstra"]["signature_source"] in ("tcfpp", "reference")
-    if by["tcfpp"]["planned_reached_goal"] != "True":
-        assert by["dijkstra"]["signature_source"] == "reference"
+    # an untrained network does not cross the map, so the baselines take the reference
+    # path's class, and say so
+    assert by["tcfpp"]["planned_reached_goal"] == "False"
+    assert by["dijkstra"]["signature_source"] == by["voronoi"]["signature_source"] == "reference"
     assert float(by["dijkstra"]["L_path"]) < float(by["voronoi"]["L_path"])
     assert (tmp_path / "paths" / f"{spec.key}.json").exists()
     assert run_experiment([spec], csv_path, tmp_path, tmp_path / "pol", jobs=1) == 0

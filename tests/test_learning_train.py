@@ -6,6 +6,8 @@ that a few thousand steps of a network with one 8-unit layer learn it.
 
 from __future__ import annotations
 
+import hashlib
+import itertools
 import json
 import math
 import zipfile
@@ -13,6 +15,7 @@ from pathlib import Path
 
 import pytest
 
+from tcfpp_core.env import RewardParams
 from tcfpp_core.exceptions import InvalidOption, InvalidPath
 from tcfpp_core.learning.params import DQNParams
 from tcfpp_core.learning.rollout import plan_with_policy
@@ -70,12 +73,61 @@ def test_tiny_training_reaches_the_goal(trained: tuple) -> None:
 
 def test_progress_is_reported_to_the_end(trained: tuple) -> None:
     outcome, reports = trained
-    assert reports[-1].timesteps == 2000
-    assert reports[-1].fraction == 1.0
-    assert outcome.progress.episodes >= 1
-    ts = [r.timesteps for r in reports]
-    assert ts == sorted(ts)
-    assert 0.0 <= (reports[-1].goal_reached_rate or 0.0) <= 1.0
+    # progress_interval_s=0: one report per step, then the final one
+    assert [r.timesteps for r in reports] == [*range(1, 2001), 2000]
+    assert reports[-1] == outcome.progress
+    assert outcome.progress.total_timesteps == 2000 and outcome.progress.fraction == 1.0
+    assert outcome.progress.eta_s == 0.0
+    assert outcome.metadata["timesteps"] == 2000
+    assert outcome.metadata["episodes"] == outcome.progress.episodes
+    # one environment: at most one episode ends per step, and some do
+    ends = [b.episodes - a.episodes for a, b in itertools.pairwise(reports)]
+    assert set(ends) == {0, 1}
+
+
+GOAL_MARKED = RewardParams(r_goal=1000.0, r_progress=0.0)
+"""A reward whose episode returns tell goal episodes apart: one that reaches the goal
+returns at least 1000 - 160 steps x (0.1 + 0.5 + 0.001) > 900, any other at most 0."""
+
+
+def _episode_returns(reports: list[TrainingProgress]) -> list[float]:
+    """Each finished episode's return, recovered from the running means of the reports
+    (one report per step): the mean is over the last min(n, 100) episodes."""
+    returns: list[float] = []
+    for r in reports:
+        if r.episodes == len(returns):
+            continue
+        assert r.episodes == len(returns) + 1 and r.mean_episode_reward is not None
+        window = min(r.episodes, 100)
+        earlier = returns[len(returns) - window + 1 :] if window > 1 else []
+        returns.append(r.mean_episode_reward * window - sum(earlier))
+    return returns
+
+
+def test_goal_rate_is_the_share_of_goal_episodes_in_the_window(tmp_path: Path) -> None:
+    reports: list[TrainingProgress] = []
+    outcome = train_policy(
+        ROOM,
+        REF,
+        TINY,
+        seed=0,
+        reward=GOAL_MARKED,
+        out_path=tmp_path / "g",
+        progress=reports.append,
+        progress_interval_s=0.0,
+        eval_interval=None,
+    )
+    returns = _episode_returns(reports)
+    assert len(returns) == outcome.progress.episodes
+    assert all(x > 900 or x <= 1e-6 for x in returns), returns  # the reward separates them
+    reached = [x > 900 for x in returns]
+    assert any(reached) and not all(reached)  # both kinds occur, so the check can fail
+    for r in reports:
+        window = reached[max(0, r.episodes - 100) : r.episodes]
+        if not window:
+            assert r.goal_reached_rate is None and r.mean_episode_reward is None
+        else:
+            assert r.goal_reached_rate == pytest.approx(sum(window) / len(window), abs=1e-12)
 
 
 def test_metadata_in_zip_and_sidecar(trained: tuple) -> None:
@@ -101,13 +153,16 @@ def test_same_seed_same_path(tmp_path: Path) -> None:
     import torch
     from stable_baselines3 import DQN
 
-    paths, weights = [], []
+    paths, weights, hashes = [], [], []
     for i, seed in enumerate((7, 7, 8)):
         out = train_policy(ROOM, REF, params, seed=seed, out_path=tmp_path / f"p{i}.zip")
         assert out.policy_path is not None
         paths.append(plan_with_policy(out.policy_path, ROOM, REF).raw_path)
         weights.append(DQN.load(out.policy_path, device="cpu").policy.state_dict())
+        with zipfile.ZipFile(out.policy_path) as archive:
+            hashes.append(hashlib.sha256(archive.read("policy.pth")).hexdigest())
     assert paths[0] == paths[1]
+    assert hashes[0] == hashes[1] and hashes[0] != hashes[2]
     # Bit-identical networks for the same seed; another seed gives another network.
     assert all(torch.equal(weights[0][k], weights[1][k]) for k in weights[0])
     assert not all(torch.equal(weights[0][k], weights[2][k]) for k in weights[0])
@@ -158,13 +213,26 @@ def test_full_budget_on_dots_1_reaches_the_goal(tmp_path: Path) -> None:
 
 
 def test_evaluation_snapshots_leave_training_unchanged(tmp_path: Path) -> None:
+    import torch
+    from stable_baselines3 import DQN
+
     params = DQNParams(total_timesteps=800, learning_starts=100, buffer_size=500, net_arch=(8,))
     plain = train_policy(ROOM, REF, params, seed=3, out_path=tmp_path / "a", eval_interval=None)
     evald = train_policy(ROOM, REF, params, seed=3, out_path=tmp_path / "b", eval_interval=100)
+    assert plain.policy_path is not None and evald.policy_path is not None
     # Greedy evaluation draws no random numbers: the same episodes, returns and goal rate.
     assert plain.progress.episodes == evald.progress.episodes
     assert plain.progress.mean_episode_reward == evald.progress.mean_episode_reward
     assert plain.progress.goal_reached_rate == evald.progress.goal_reached_rate
-    sel = evald.metadata["selected_policy"]
-    assert sel["reason"] == "final" or sel["timesteps"] % 100 == 0
-    assert plain.metadata["selected_policy"]["reason"] == "final"
+    # The final policy reaches the goal here, so it is the one saved: the very network the
+    # run without evaluations trained.
+    assert evald.metadata["selected_policy"] == {
+        "timesteps": 800,
+        "reason": "final",
+        "final_reached_goal": True,
+    }
+    assert plain.metadata["selected_policy"] == {"timesteps": 800, "reason": "final"}
+    a = DQN.load(plain.policy_path, device="cpu").policy.state_dict()
+    b = DQN.load(evald.policy_path, device="cpu").policy.state_dict()
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+    assert plan_with_policy(evald.policy_path, ROOM, REF).reached_goal

@@ -1,4 +1,4 @@
-"""The renderer (issue 3 item 8): PNG size, what is drawn, trace parsing."""
+"""The renderer: PNG size, what is drawn, trace parsing."""
 
 from __future__ import annotations
 
@@ -120,7 +120,8 @@ def test_trace_from_simulator_output() -> None:
     assert len(view.poses) == len(steps) == len(view.cables)
     assert view.poses[0] == Pose(*steps[0]["pose"])
     assert view.cables[-1][0] == pytest.approx(p.cable.base)
-    assert set(view.flags) >= {"cable_obstacle", "cable_robot"}
+    assert set(view.flags) == {"cable_obstacle", "cable_robot", "robot_obstacle", "tether_limit"}
+    assert view.flags["cable_obstacle"] == tuple(s["cable_obstacle"] for s in steps)
 
 
 def test_trace_columnar_form() -> None:

@@ -13,7 +13,7 @@ import pytest
 from cli.main import main
 from tcfpp_core.exceptions import InvalidOption, InvalidPath
 from tcfpp_core.problem import Problem, problem_from_dict
-from tcfpp_core.sim.evaluate import evaluate_path
+from tcfpp_core.sim.evaluate import TETHER_STALL_STEPS, default_time_limit, evaluate_path
 from tcfpp_core.sim.params import SimParams, sim_params_from_dict
 from tcfpp_core.sim.pursuit import pursuit_command
 
@@ -61,7 +61,9 @@ def test_cable_lying_on_an_edge_counts_every_step() -> None:
 def test_short_cable_stops_tracking_at_the_tether_limit() -> None:
     m = evaluate_path(_problem(length=5.0), LINE).metrics
     assert m.termination == "tether_limit" and not m.reached_goal
-    assert m.tether_limit_events >= 20
+    # on a straight pull every step from the first taut one is clipped: tracking gives up
+    # after exactly TETHER_STALL_STEPS of them, with none earlier
+    assert m.tether_limit_events == TETHER_STALL_STEPS == 20
     # the rear stops 5 m from the base: centre at x = 6.5
     assert math.isclose(m.final_pose[0], 6.5, abs_tol=1e-3)
     assert m.cable_length_used <= 5.0 + 1e-9
@@ -168,15 +170,28 @@ def test_cli_simulate_bad_path_exits_2_with_one_line(
 
 
 def test_long_runs_are_bounded_and_their_trace_is_strided() -> None:
-    # a 200-point zigzag: ~1.6 km of path, so the default time limit is capped at 3600 s
+    # a 200-point zigzag: ~2.4 km of path, so the default time limit is capped at 3600 s
     zigzag = [(1.0 + 12.0 * (i % 2), 5.0) for i in range(200)]
     ev = evaluate_path(_problem(length=1e4), zigzag, SimParams(time_limit=None), True)
     assert ev.trace is not None
     m = ev.metrics
-    assert m.time_s <= 3600.0 + 1e-9
+    assert default_time_limit(m.path_length, SimParams()) == 3600.0
     stride = ev.trace["stride"]
-    assert stride == 8  # ceil(36000 / 5000)
+    assert stride == 8  # ceil(36000 / 5000): the trace of the longest run stays ≤ 5000 entries
     steps = ev.trace["steps"]
-    assert len(steps) <= 5002
-    assert math.isclose(steps[-1]["t"], m.time_s)
-    assert math.isclose(steps[1]["t"], stride * 0.1)
+    # the start, every 8th step, and the last step once more if it is not one of them
+    assert len(steps) == 1 + math.ceil(m.steps / stride)
+    times = [s["t"] for s in steps]
+    assert times[: m.steps // stride + 1] == pytest.approx(
+        [i * stride * 0.1 for i in range(m.steps // stride + 1)]
+    )
+    assert math.isclose(times[-1], m.time_s)
+
+
+def test_a_strided_trace_ends_with_the_last_step() -> None:
+    # 1500 s allow 15,000 steps: stride 3; the 98 steps of LINE are not a multiple of it
+    ev = evaluate_path(_problem(), LINE, SimParams(time_limit=1500.0), record_trace=True)
+    assert ev.trace is not None and ev.trace["stride"] == 3
+    times = [s["t"] for s in ev.trace["steps"]]
+    assert times == pytest.approx([0.3 * i for i in range(33)] + [9.8])
+    assert ev.trace["steps"][-1]["pose"][0] == pytest.approx(11.8)

@@ -3,10 +3,15 @@
 from __future__ import annotations
 
 import hashlib
+import json
+import math
 from typing import Any
 
 import pytest
 from service_helpers import TINY_PROBLEM, tiny_training, wait_for
+
+from tcfpp_core.problem import problem_from_dict
+from tcfpp_core.sim.evaluate import evaluate_path
 
 pytestmark = pytest.mark.service
 
@@ -45,8 +50,12 @@ def test_submit_progress_succeeded_and_policy_download(client: Any, worker: Any)
     path = result["planned_path"]
     assert len(path) >= 2
     assert path[0] == pytest.approx([1.0, 2.0], abs=1e-6)  # the rollout starts at the start
-    assert isinstance(result["reached_goal"], bool)
-    assert result["metrics"] is not None and "path_length" in result["metrics"]
+    # The rollout reached the goal exactly when the planned path ends within the goal
+    # tolerance (0.25 m), and the metrics are those of tracking that very path.
+    gx, gy = TINY_PROBLEM["goal"]["x"], TINY_PROBLEM["goal"]["y"]
+    assert result["reached_goal"] is (math.dist(path[-1], (gx, gy)) <= 0.25)
+    tracked = evaluate_path(problem_from_dict(TINY_PROBLEM), [tuple(p) for p in path])
+    assert result["metrics"] == json.loads(json.dumps(tracked.metrics.to_dict()))
 
     pid = result["policy_id"]
     info = client.get(f"/v1/policies/{pid}").json()

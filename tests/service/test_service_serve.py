@@ -20,6 +20,8 @@ import httpx
 import pytest
 from service_helpers import ROOT, TEST_TIMINGS, TINY_PROBLEM, tiny_training, wait_for
 
+from tcfpp_core.maps import list_maps
+
 pytestmark = pytest.mark.service
 
 
@@ -75,7 +77,8 @@ def test_embedded_serve_runs_all_three_stops_cleanly_and_persists(tmp_path: Path
     try:
         with httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=30) as c:
             assert c.get("/healthz").json() == {"status": "ok"}
-            assert len(c.get("/v1/maps").json()) >= 15
+            names = [m["name"] for m in c.get("/v1/maps").json()]
+            assert names == [m.name for m in list_maps()]  # all 25 bundled problems
             r = c.post(
                 "/v1/training-jobs",
                 json={"problem": TINY_PROBLEM, "training": tiny_training(1500)},
