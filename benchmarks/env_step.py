@@ -9,7 +9,7 @@ Prints, measured in one run on one core:
   on ``dots-1`` with a 25 m cable (so that the full path can be driven), with and without
   the trace.
 
-Targets (issue 3): ≥ 10,000 env steps/s; a 25 s tracking simulation in < 50 ms.
+Targets: ≥ 10,000 env steps/s; a 25 s tracking simulation in < 50 ms.
 
 Usage: ``.venv/bin/python benchmarks/env_step.py [--steps N]``
 """
@@ -35,7 +35,7 @@ from tcfpp_core.sim.paths import path_length
 PATH_20M = [(1.5, 7.5), (1.5, 5.625), (13.5, 5.625), (13.5, 9.375), (11.1, 9.375)]
 
 CABLE_M = 15.0
-"""Cable length of the step-rate measurement [m] (issue 3: a Dots problem, 15 m cable)."""
+"""Cable length of the step-rate measurement [m] (the target names a Dots map, 15 m cable)."""
 
 
 def _reference(problem: object) -> list[tuple[float, float]]:

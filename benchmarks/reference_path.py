@@ -1,4 +1,4 @@
-"""Benchmark of the reference-path computation (issue 2): both methods on the bundled maps.
+"""Benchmark of the reference-path computation: both methods on the bundled maps.
 
 Prints, per map family:
 

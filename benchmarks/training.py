@@ -3,7 +3,7 @@
 Both runs use the same stable-baselines3 DQN, network and hyper-parameters (paper Table 1,
 ``DQNParams()``), the same budget and one torch thread, in this one process, so that the
 ratio shows what the tethered-robot simulator costs next to learning itself. The target
-(issue 4) is a ratio of at least 0.8.
+is a ratio of at least 0.8.
 
     .venv/bin/python benchmarks/training.py [--timesteps 20000] [--map dots-1]
 """

@@ -48,7 +48,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _available(name: str) -> bool:
-    """Whether the command's module is present (commands land one issue at a time)."""
+    """Whether the command's module can be imported (a command whose module is missing is
+    left out of the parser)."""
     try:
         return importlib.util.find_spec(COMMANDS[name][0]) is not None
     except ModuleNotFoundError:

@@ -67,7 +67,7 @@ def reference_path_result(problem: Problem, *, method: str = "default", k: int =
 def reference_path(
     data: dict[str, Any], *, max_obstacles: int, method: str = "default", k: int = 120
 ) -> dict[str, Any]:
-    """``POST /v1/reference-paths``: the response JSON of the reference-path issue."""
+    """``POST /v1/reference-paths``: the reference-path response JSON (``docs/homotopy.md``)."""
     problem = parse_problem(data, max_obstacles=max_obstacles)
     out: dict[str, Any] = reference_path_result(problem, method=method, k=k).to_dict()
     return out

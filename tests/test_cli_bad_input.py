@@ -1,4 +1,4 @@
-"""Every bad input of issue 2 through the CLI, in subprocesses.
+"""Every bad input of the problem contract through the CLI, in subprocesses.
 
 ``tcfpp reference-path`` (and ``tcfpp render``, which validates the same problem first)
 must exit with code 2, print exactly one line on stderr naming the field, nothing on

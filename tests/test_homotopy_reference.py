@@ -193,7 +193,7 @@ def test_bad_params_name_the_field(kwargs, field) -> None:
 def _bundled() -> list[str]:
     try:
         from tcfpp_core.maps import list_maps
-    except ImportError:  # pragma: no cover - maps land in another issue
+    except ImportError:  # pragma: no cover - the bundled maps are optional here
         return []
     return [m.name for m in list_maps()]
 

@@ -1,4 +1,4 @@
-"""The h-signature convention (issue 2) and its algebra (paper §2.1)."""
+"""The h-signature convention (``docs/homotopy.md`` §1) and its algebra (paper §2.1)."""
 
 from __future__ import annotations
 

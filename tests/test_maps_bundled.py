@@ -1,4 +1,4 @@
-"""The bundled maps (issue 2 item 7) and the ``tcfpp_core.maps`` API."""
+"""The bundled maps and the ``tcfpp_core.maps`` API."""
 
 from __future__ import annotations
 
@@ -184,7 +184,7 @@ def test_unknown_name(name: str) -> None:
 
 @pytest.mark.parametrize("name", SCENARIO1)
 def test_bundled_map_goal_is_reachable_with_its_cable(name: str) -> None:
-    # Algorithm 2 (the homotopy teammate's code) is the judge of "a sensible problem":
+    # Algorithm 2 (``tcfpp_core.homotopy``) is the judge of "a sensible problem":
     # a feasible reference path exists, longer than the straight start-goal segment
     # (obstacles are in the way) and within the cable length.
     reference = pytest.importorskip("tcfpp_core.homotopy.reference")

@@ -1,7 +1,7 @@
-"""Validation of the problem model (issue 2, "Bad input") through the Python API.
+"""Validation of the problem model (every bad input) through the Python API.
 
 Every bad input must raise :class:`InvalidProblem` whose ``field`` names the offending
-input as a dotted path. The base problem is the contract example of issue 2.
+input as a dotted path. The base problem is the contract example of the problem model.
 """
 
 from __future__ import annotations
@@ -434,7 +434,7 @@ def test_round_trip_contract_both_scenarios() -> None:
         d = base()
         if not scenario2:
             del d["cable"]["nodes"]
-        d["name"], d["description"] = "contract", "the issue 2 example"
+        d["name"], d["description"] = "contract", "the contract example"
         p = problem_from_dict(d)
         assert problem_from_dict(problem_to_dict(p)) == p
         # and through JSON text

@@ -1,4 +1,4 @@
-"""Summaries of the experiment CSV: Table 2 beside the paper's, the issue's targets, Fig. 6.
+"""Summaries of the experiment CSV: Table 2 beside the paper's, the acceptance targets, Fig. 6.
 
 matplotlib is imported inside :func:`plot_fig6` only (the core never imports it at module
 level).
@@ -141,7 +141,7 @@ def table3_markdown(rows: Sequence[dict[str, str]], group: str = "s2-dots") -> s
 
 
 def check_targets(rows: Sequence[dict[str, str]], variant: str = "default") -> list[str]:
-    """The issue's four targets, each as a line ``PASS|FAIL|N/A: ...``."""
+    """The four acceptance targets of the experiment, each as a line ``PASS|FAIL|N/A: ...``."""
     out = []
     by_key = _by_key(rows, variant)
     for group in GROUPS:

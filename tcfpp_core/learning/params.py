@@ -53,7 +53,7 @@ class DQNParams:
 
     total_timesteps: int = 300_000
     """Training budget [environment steps] (Table 1 "Total episodes 300,000", which §6 calls
-    "total timesteps, as defined in stable-baselines3"; see NOTES.md). At most
+    "total timesteps, as defined in stable-baselines3"; see ``docs/paper-notes.md``). At most
     :data:`MAX_TOTAL_TIMESTEPS`."""
 
     target_update_interval: int = 30

@@ -3,7 +3,7 @@
 No eager mode and no fake Redis: the tests talk to the Redis server on 127.0.0.1:6379
 (``./dev test`` starts one if needed) and to ``tcfpp worker`` processes started here.
 Each test session takes a Redis database of its own (locked with a key) and a unique key
-prefix and queue, and deletes its keys at the end, so sessions and teammates do not
+prefix and queue, and deletes its keys at the end, so concurrent test runs do not
 interfere.
 """
 

@@ -75,7 +75,7 @@ def test_submit_progress_succeeded_and_policy_download(client: Any, worker: Any)
 
 
 def test_cancel_queued_and_running_jobs(client: Any, worker: Any, ctx: Any) -> None:
-    # The session worker runs one job at a time, so a second job waits in the queue.
+    # The shared test worker runs one job at a time, so a second job waits in the queue.
     running = _submit(client, tiny_training(200_000)).json()
     wait_for(client, running["id"], lambda j: j["status"] == "running", timeout_s=60)
     queued = _submit(client, tiny_training(3000)).json()
