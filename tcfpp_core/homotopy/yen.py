@@ -16,7 +16,7 @@ Steps, with the line numbers of Algorithm 1:
 * lines 10-13: signatures of the goal→start paths are inverted;
 * lines 15-25: the shortest path is kept per signature; a stored path is shortened by
   line of sight, and the shortened path is stored only if its class is unchanged (the
-  unshortened path is stored otherwise; see ``docs/paper-notes.md`` on lines 13-21).
+  unshortened path is stored otherwise; see ``docs/paper-notes.md``, item 3).
 """
 
 from __future__ import annotations
