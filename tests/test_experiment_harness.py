@@ -239,11 +239,11 @@ def test_end_to_end_tiny_run_and_resume(tmp_path: Path) -> None:
     assert {r["method"] for r in rows} == {"dijkstra", "voronoi", "tcfpp"}
     by = {r["method"]: r for r in rows}
     assert not by["dijkstra"]["error"], by["dijkstra"]["error"]
-    assert by["dijkstra"]["signature_source"] in ("tcfpp", "reference")
-    # The label and the class given to the baselines agree with the tracking.
-    reached = by["tcfpp"]["tracking_reached_goal"] == "True"
-    assert (by["tcfpp"]["plan_source"] == "none") == (not reached)
-    assert by["dijkstra"]["signature_source"] == ("tcfpp" if reached else "reference")
+    # An untrained network does not cross the map: no plan, and the baselines take the
+    # reference path's class, and say so.
+    assert by["tcfpp"]["tracking_reached_goal"] == "False"
+    assert by["tcfpp"]["plan_source"] == "none"
+    assert by["dijkstra"]["signature_source"] == by["voronoi"]["signature_source"] == "reference"
     assert float(by["dijkstra"]["L_path"]) < float(by["voronoi"]["L_path"])
     assert (tmp_path / "paths" / f"{spec.key}.json").exists()
     assert run_experiment([spec], csv_path, tmp_path, tmp_path / "pol", jobs=1) == 0

@@ -11,6 +11,7 @@ from typing import Any
 
 import pytest
 
+from tcfpp_core.env import RewardParams
 from tcfpp_core.exceptions import InvalidOption, InvalidPath
 from tcfpp_core.learning.params import DQNParams
 from tcfpp_core.learning.train import TrainingProgress, train_dqn
@@ -67,6 +68,28 @@ def test_episode_statistics_match_the_monitor_records(trained: tuple) -> None:
     window = returns[-100:]
     assert out.progress.mean_episode_reward == pytest.approx(sum(window) / len(window))
     assert out.progress.goal_reached_rate is not None and out.progress.goal_reached_rate > 0
+
+
+GOAL_MARKED = RewardParams(r_goal=1000.0, r_progress=0.0)
+"""A reward whose episode returns tell goal episodes apart: one that reaches the goal
+returns at least 1000 - 160 steps x (0.1 + 0.5 + 0.001) > 900, any other at most 0."""
+
+
+def test_goal_rate_is_the_share_of_goal_episodes_in_the_window() -> None:
+    reports: list[TrainingProgress] = []
+    out = train_dqn(
+        ROOM, REF, TINY, seed=0, reward=GOAL_MARKED, progress=reports.append, progress_interval_s=0
+    )
+    returns = out.model.get_env().envs[0].get_episode_rewards()  # DummyVecEnv -> Monitor
+    assert all(x > 900 or x <= 1e-6 for x in returns), returns  # the reward separates them
+    reached = [x > 900 for x in returns]
+    assert any(reached) and not all(reached)  # both kinds occur, so the check can fail
+    for r in reports:
+        window = reached[max(0, r.episodes - 100) : r.episodes]
+        if not window:
+            assert r.goal_reached_rate is None and r.mean_episode_reward is None
+        else:
+            assert r.goal_reached_rate == pytest.approx(sum(window) / len(window), abs=1e-12)
 
 
 def test_goal_rate_is_zero_where_the_goal_cannot_be_reached() -> None:

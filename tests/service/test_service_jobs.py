@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -11,6 +12,9 @@ from typing import Any
 
 import pytest
 from service_helpers import ROOT, TINY_PROBLEM, tiny_training, wait_for
+
+from tcfpp_core.problem import problem_from_dict
+from tcfpp_core.sim.evaluate import evaluate_path
 
 pytestmark = pytest.mark.service
 
@@ -56,6 +60,14 @@ def test_submit_progress_succeeded_and_policy_download(client: Any, worker: Any)
     assert (result["termination"] == "goal") == reached
     assert (result["fallback"] is None) == reached
     assert result["metrics"]["path_length"] > 0
+    # The metrics are those of tracking that very path, and the label agrees with them.
+    tracked = evaluate_path(problem_from_dict(TINY_PROBLEM), [tuple(p) for p in path]).metrics
+    view = json.loads(json.dumps(tracked.to_dict()))
+    assert reached is view.pop("reached_goal") and result["termination"] == view.pop("termination")
+    view.pop("reached_path_end")
+    assert result["metrics"] == view
+    gx, gy = TINY_PROBLEM["goal"]["x"], TINY_PROBLEM["goal"]["y"]
+    assert reached is (math.dist(path[-1], (gx, gy)) <= 0.25)
 
     pid = result["policy_id"]
     info = client.get(f"/v1/policies/{pid}").json()
@@ -75,7 +87,7 @@ def test_submit_progress_succeeded_and_policy_download(client: Any, worker: Any)
 
 
 def test_cancel_queued_and_running_jobs(client: Any, worker: Any, ctx: Any) -> None:
-    # The session worker runs one job at a time, so a second job waits in the queue.
+    # The shared test worker runs one job at a time, so a second job waits in the queue.
     running = _submit(client, tiny_training(200_000)).json()
     wait_for(client, running["id"], lambda j: j["status"] == "running", timeout_s=60)
     queued = _submit(client, tiny_training(3000)).json()
