@@ -74,6 +74,14 @@ def _preload(**_: Any) -> None:
     import torch
 
     torch.set_num_threads(settings.torch_threads)
+    # torch imports its compiler stack (torch._dynamo, and sympy with it) lazily, the first
+    # time an optimizer is built. A soft time limit that strikes in the middle of that
+    # import leaves a half-initialised module behind and breaks every later job of the
+    # pool process; importing it here, before forking, means no job ever imports it.
+    import torch._dynamo
+
+    import tcfpp_core.learning.callbacks
+    import tcfpp_core.learning.pipeline
     import tcfpp_core.learning.rollout
     import tcfpp_core.learning.train  # noqa: F401
 
