@@ -240,9 +240,13 @@ class Tried:
         }
 
 
+_ROLLOUT_ENDS = {"collision": "crashed into an obstacle", "step_limit": "ran out of steps"}
+
+
 def _why_not(t: Tried) -> str:
     if not t.rollout.reached_goal:
-        return f"its greedy rollout ended by {t.rollout.termination.replace('_', ' ')}"
+        end = _ROLLOUT_ENDS.get(t.rollout.termination, t.rollout.termination)
+        return f"its greedy rollout {end}"
     return "its greedy rollout reached the goal but tracking its waypoints did not"
 
 
