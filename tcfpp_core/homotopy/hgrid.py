@@ -113,6 +113,7 @@ def grid_path_in_class(
     preferred_margin: float = 0.0,
     preferred_weight: float = 4.0,
     shorten: bool = True,
+    max_states: int = 3_000_000,
 ) -> Polyline:
     """The cheapest start→goal grid path of class ``h_signature`` (see the module doc).
 
@@ -128,10 +129,11 @@ def grid_path_in_class(
         preferred_weight: weight of the soft-clearance cost [1].
         shorten: apply class-preserving string pulling, keeping
             ``radius + margin + preferred_margin`` or the grid path's own clearance.
+        max_states: search budget, in expanded (vertex, word) states.
 
     Raises:
         InvalidOption: a malformed signature or one naming a missing obstacle.
-        NoPath: no free path of that class on the grid.
+        NoPath: no free path of that class on the grid (within the budget).
     """
     sig = check_signature(h_signature, len(wmap.obstacles))
     r = radius
@@ -192,7 +194,7 @@ def grid_path_in_class(
     # A direct start->goal edge, in case both ends lie within one cell of each other.
     if field.segment(start, goal) >= need:
         adj[s].append((g, math.dist(start, goal), segment_word(start, goal, anchors)))
-    walk = h_augmented_shortest_path(coords, adj, s, g, sig)
+    walk = h_augmented_shortest_path(coords, adj, s, g, sig, max_states=max_states)
     path = [coords[v] for v in walk]
     if shorten:
         return shorten_in_class(field, path, anchors, need + preferred_margin)

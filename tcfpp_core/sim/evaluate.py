@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -69,11 +69,15 @@ class Evaluation:
         metrics: the §6.2 metrics.
         final_cable: the cable nodes at the end, base first, attachment point last [m].
         trace: the per-step trace (format in the module docstring), if recorded.
+        track: the robot pose ``(x, y, θ)`` [m, rad] at the start and after every step,
+            unrounded (not serialised): the driven track, e.g. for
+            :func:`tcfpp_core.mission.state.advance`.
     """
 
     metrics: Metrics
     final_cable: Polyline
     trace: dict[str, Any] | None = None
+    track: tuple[tuple[float, float, float], ...] = field(default=(), repr=False, compare=False)
 
     def to_dict(self) -> dict[str, Any]:
         """``{"metrics": {...}, "final_cable": [[x, y], ...], "trace": {...} | null}``."""
@@ -120,10 +124,15 @@ def evaluate_path(
     recorder = None
     if record_trace:
         recorder = _TraceRecorder(sim, stride=max(1, math.ceil(max_steps / MAX_TRACE_STEPS)))
-    tally, termination = _track(sim, np.asarray(pts, dtype=np.float64), max_steps, recorder)
+    track = [_pose(sim)]
+    tally, termination = _track(sim, np.asarray(pts, dtype=np.float64), max_steps, recorder, track)
     metrics = _metrics(problem, sim, tally, termination, length)
     trace = recorder.finish(sim, tally.steps) if recorder is not None else None
-    return Evaluation(metrics, sim.cable, trace)
+    return Evaluation(metrics, sim.cable, trace, tuple(track))
+
+
+def _pose(sim: TetheredSim) -> tuple[float, float, float]:
+    return (float(sim.pose[0]), float(sim.pose[1]), float(sim.pose[2]))
 
 
 @dataclass
@@ -160,12 +169,17 @@ class _Tally:
 
 
 def _track(
-    sim: TetheredSim, path: FloatArray, max_steps: int, recorder: _TraceRecorder | None
+    sim: TetheredSim,
+    path: FloatArray,
+    max_steps: int,
+    recorder: _TraceRecorder | None,
+    track: list[tuple[float, float, float]],
 ) -> tuple[_Tally, str]:
     """Drive ``sim`` along ``path`` (``(n, 2)`` [m]) with pure pursuit until the centre is
     within ``goal_tolerance`` of the last point (``"goal"``), ``max_steps`` steps are done
     (``"time_limit"``) or the full-length cable has held the robot for
-    :data:`TETHER_STALL_STEPS` steps (``"tether_limit"``)."""
+    :data:`TETHER_STALL_STEPS` steps (``"tether_limit"``); the pose after each step is
+    appended to ``track``."""
     params = sim.params
     ex, ey = float(path[-1, 0]), float(path[-1, 1])
     pose = sim.pose  # updated in place by every step
@@ -189,6 +203,7 @@ def _track(
             params.turn_in_place_angle,
         )
         flags = sim.step(v, w)
+        track.append(_pose(sim))
         moved = math.hypot(float(pose[0]) - x, float(pose[1]) - y)
         tally.add(flags, moved, sim.deployed_length)
         if recorder is not None:

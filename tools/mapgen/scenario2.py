@@ -29,11 +29,14 @@ ended at, make a crash the best policy under the paper's reward and γ = 0.9 (th
 stretch is all turn and cable–robot penalties, the goal is far beyond a 10-step
 horizon), and no DQN run reached the goal on such problems.
 
-The cable must not cross an obstacle's interior (:func:`~tcfpp_core.problem.problem_from_dict`
-rejects it; the position-based model lets a dragged cable cut corners). A crossing cable
-is *settled* (:func:`settle_cable`): nodes inside an obstacle move to the nearest point
-1 mm outside it, and a segment still crossing one is rerouted along the obstacle's
-boundary offset by 1 mm, the shorter way round.
+Steps 2, 3 and 5 are the missions' own update of the cable state,
+:func:`tcfpp_core.mission.state.advance`: the tracked (or turned) poses are replayed
+through the simulator's cable model, which gives the simulator's cable bit for bit, and
+the cable is *settled* (:func:`~tcfpp_core.mission.settle.settle_cable`): it must not cross
+an obstacle's interior (:func:`~tcfpp_core.problem.problem_from_dict` rejects it; the
+position-based model lets a dragged cable cut corners), so nodes inside an obstacle move to
+the nearest point 1 mm outside it, and a segment still crossing one is rerouted along the
+obstacle's boundary offset by 1 mm, the shorter way round.
 
 Files: ``tcfpp_core/maps/data/scenario2/<map>-s2.json``. Regenerate from the repository
 root with ``python -m tools.mapgen.scenario2`` (about 3 minutes; ``--check`` compares
@@ -44,7 +47,6 @@ It is a tool, not part of the installed package: it imports the core, never the 
 from __future__ import annotations
 
 import argparse
-import itertools
 import math
 import sys
 from collections.abc import Sequence
@@ -60,7 +62,9 @@ from tcfpp_core.exceptions import InvalidProblem, TcfppError
 from tcfpp_core.homotopy.reference import compute_reference_path
 from tcfpp_core.learning.guide import guide_path
 from tcfpp_core.maps import load_problem
-from tcfpp_core.problem import Problem, WorldMap, problem_from_dict, problem_to_dict
+from tcfpp_core.mission.settle import settle_cable
+from tcfpp_core.mission.state import CableState, PoseTuple, advance, initial_state
+from tcfpp_core.problem import Problem, problem_from_dict, problem_to_dict
 from tcfpp_core.sim.evaluate import evaluate_path
 from tcfpp_core.sim.robot import ACTIONS
 from tcfpp_core.sim.simulator import TetheredSim
@@ -90,68 +94,7 @@ _MAX_OVER_CABLE = 0.5  # most route length over the laid cable [m]
 _ATTACHED = 1.0  # cable length at the robot left out of that (one robot diameter) [m]
 _FACE_AHEAD = 1.0  # the robot turns to face the point this far along the route [m]
 _MAX_CANDIDATES = 4000
-_SETTLE_MARGIN = 1e-3  # [m]
 _DECIMALS = 6
-
-
-def _crossed(wmap: WorldMap, a: Point, b: Point) -> int | None:
-    """Index of an obstacle whose interior the segment a–b crosses, or ``None``."""
-    if a == b:
-        return None
-    seg = LineString([a, b])
-    for k, shape in enumerate(wmap.shapes):
-        if seg.intersects(shape) and seg.intersection(shape).length > 1e-9:
-            return k
-    return None
-
-
-def _ring_walk(ring: LineString, da: float, db: float) -> list[Point]:
-    """Points of the closed ``ring`` from arc position ``da`` forward to ``db``."""
-    if da <= db:
-        coords = list(substring(ring, da, db).coords)
-    else:
-        coords = list(substring(ring, da, ring.length).coords) + list(
-            substring(ring, 0.0, db).coords
-        )
-    return [(float(x), float(y)) for x, y in coords]
-
-
-def settle_cable(wmap: WorldMap, nodes: Sequence[Point]) -> Polyline:
-    """The cable moved out of obstacle interiors (see the module docstring).
-
-    The end nodes (base and attachment point) are kept.
-
-    Raises:
-        InvalidProblem: the cable could not be settled in 10 rounds (field ``cable.nodes``).
-    """
-    pts = [(float(x), float(y)) for x, y in nodes]
-    rings = [s.buffer(_SETTLE_MARGIN, join_style="mitre").exterior for s in wmap.shapes]
-    for i in range(1, len(pts) - 1):
-        p = ShapelyPoint(pts[i])
-        for shape, ring in zip(wmap.shapes, rings, strict=True):
-            if shape.contains(p):
-                q = ring.interpolate(ring.project(p))
-                pts[i] = (float(q.x), float(q.y))
-                p = ShapelyPoint(pts[i])
-    for _ in range(10):
-        out: list[Point] = [pts[0]]
-        changed = False
-        for a, b in itertools.pairwise(pts):
-            k = _crossed(wmap, a, b)
-            if k is not None:
-                ring = rings[k]
-                da, db = ring.project(ShapelyPoint(a)), ring.project(ShapelyPoint(b))
-                if (db - da) % ring.length <= ring.length / 2:
-                    inner = _ring_walk(ring, da, db)
-                else:  # the other way round is shorter
-                    inner = _ring_walk(ring, db, da)[::-1]
-                out.extend(inner)
-                changed = True
-            out.append(b)
-        pts = [p for i, p in enumerate(out) if i == 0 or p != out[i - 1]]
-        if not changed:
-            return tuple(pts)
-    raise InvalidProblem("the cable could not be settled out of the obstacles", "cable.nodes")
 
 
 def _reference(problem: Problem) -> Polyline | None:
@@ -177,10 +120,11 @@ def _route_over_cable(route: Polyline, cable: Polyline, width: float) -> float:
     return float(LineString(route).intersection(laid.buffer(width)).length)
 
 
-def _face_route(problem: Problem, route: Polyline) -> tuple[tuple[float, float, float], Polyline]:
-    """Pose and cable after the robot turns on the spot, with the paper's turn action
+def _face_route(problem: Problem, route: Polyline) -> CableState:
+    """The state after the robot turns on the spot, with the paper's turn action
     (ω = ±2 rad/s), to face the point :data:`_FACE_AHEAD` m along ``route``."""
     sim = TetheredSim(problem)
+    track: list[PoseTuple] = [(problem.start.x, problem.start.y, float(sim.pose[2]))]
     line = LineString(route)
     target = line.interpolate(min(_FACE_AHEAD, line.length))
     turn_rate = ACTIONS[2][1]  # the "turn left" action's ω [rad/s]
@@ -191,8 +135,8 @@ def _face_route(problem: Problem, route: Polyline) -> tuple[tuple[float, float, 
         if abs(err) <= step / 2:
             break
         sim.step(0.0, math.copysign(turn_rate, err))
-    x, y, th = (float(v) for v in sim.pose)
-    return (x, y, th), sim.cable
+        track.append((float(sim.pose[0]), float(sim.pose[1]), float(sim.pose[2])))
+    return advance(initial_state(problem), track, problem.map, problem.robot)
 
 
 def _round(v: float) -> float:
@@ -237,8 +181,9 @@ def build_scenario2(name: str) -> dict[str, Any]:
     ev = evaluate_path(p1, s1_path)
     if not ev.metrics.reached_goal:
         raise InvalidProblem(f"the Scenario 1 tracking of {name} did not reach its goal", "name")
-    x, y, th = ev.metrics.final_pose
-    cable = settle_cable(p1.map, ev.final_cable)
+    after = advance(initial_state(p1), ev.track, p1.map, p1.robot)
+    x, y, th = after.pose.x, after.pose.y, after.pose.theta
+    cable = after.nodes
     base = problem_to_dict(p1)
     base["name"] = f"{name}-s2"
     base["start"] = {"x": _round(x), "y": _round(y), "theta": _round(th)}
@@ -263,11 +208,12 @@ def build_scenario2(name: str) -> dict[str, Any]:
         width = prob.robot.radius + _OVER_CABLE_WIDTH
         if route is None or _route_over_cable(route, cable, width) > _MAX_OVER_CABLE:
             continue
-        (fx, fy, fth), turned = _face_route(prob, route)
-        faced = settle_cable(prob.map, turned)
-        data["start"] = {"x": _round(fx), "y": _round(fy), "theta": _round(fth)}
-        data["cable"] = {**base["cable"], "nodes": [[_round(a), _round(b)] for a, b in faced]}
         try:
+            faced = _face_route(prob, route)
+            fx, fy, fth = faced.pose.x, faced.pose.y, faced.pose.theta
+            data["start"] = {"x": _round(fx), "y": _round(fy), "theta": _round(fth)}
+            nodes = [[_round(a), _round(b)] for a, b in faced.nodes]
+            data["cable"] = {**base["cable"], "nodes": nodes}
             leg = problem_from_dict(data)
             guide = _guide(leg)
             if guide is None or not evaluate_path(leg, guide).metrics.reached_goal:
