@@ -13,7 +13,15 @@ from prometheus_client.registry import Collector
 from api.deps import get_tenant
 from api.errors import install_error_handlers
 from api.middleware import BodyLimitMiddleware, MetricsMiddleware
-from api.routes import evaluations, health, maps, policies, reference_paths, training_jobs
+from api.routes import (
+    evaluations,
+    health,
+    maps,
+    missions,
+    policies,
+    reference_paths,
+    training_jobs,
+)
 from api.settings import ApiSettings
 from services.context import ServiceContext
 from services.dispatch import Dispatcher
@@ -61,7 +69,7 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
         title="TCFPP planning service",
         version="1.0.0",
         description="Tangle- and contact-free path planning for tethered mobile robots: "
-        "reference paths, path evaluation, DQN training jobs and trained policies.",
+        "reference paths, path evaluation, DQN training jobs, trained policies and missions.",
     )
     app.state.settings = settings
     app.state.ctx = ctx
@@ -86,7 +94,7 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
 
     install_error_handlers(app)
     auth = [Depends(get_tenant)]
-    for module in (maps, reference_paths, evaluations, training_jobs, policies):
+    for module in (maps, reference_paths, evaluations, training_jobs, policies, missions):
         app.include_router(module.router, dependencies=auth)
     app.include_router(health.router)
     # Outermost first: metrics see every answer, including a 413 from the body limit.

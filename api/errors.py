@@ -16,7 +16,14 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
-from services.errors import IdempotencyMismatch, NotFound, QueueFull, ServiceError, Unavailable
+from services.errors import (
+    Conflict,
+    IdempotencyMismatch,
+    NotFound,
+    QueueFull,
+    ServiceError,
+    Unavailable,
+)
 from tcfpp_core.exceptions import InfeasibleGoal, NoPath, TcfppError
 
 __all__ = ["PROBLEM_JSON", "ApiError", "install_error_handlers", "problem_response"]
@@ -128,6 +135,16 @@ def _service(request: Request, exc: ServiceError) -> JSONResponse:
             "Idempotency-Key reused",
             exc.message,
             errors=errors,
+        )
+    if isinstance(exc, Conflict):
+        return problem_response(
+            request,
+            409,
+            "conflict",
+            "Conflict",
+            exc.message,
+            errors=errors,
+            headers={"Retry-After": "1"},
         )
     if isinstance(exc, QueueFull):
         return problem_response(

@@ -13,9 +13,14 @@ from pydantic import BaseModel, ConfigDict, Field
 __all__ = [
     "CableIn",
     "EvaluationIn",
+    "LegIn",
     "MapIn",
+    "MissionIn",
+    "MissionOut",
+    "PlannerIn",
     "PolicyOut",
     "ProblemIn",
+    "ProgressIn",
     "RolloutIn",
     "TrainingIn",
     "TrainingJobIn",
@@ -142,6 +147,82 @@ class RolloutIn(_In):
     problem: ProblemIn | None = None
 
 
+class PlannerIn(_In):
+    """Algorithm 2's method and budgets for every leg of a mission (``HomotopyParams``)."""
+
+    method: Literal["default", "yen"] | None = None
+    k: int | None = Field(default=None, ge=1, le=500, description="Yen's k (method yen)")
+    grid_resolution: float | None = Field(default=None, description="[m], method yen")
+    quad_segs: int | None = None
+    bound_margin: float | None = Field(default=None, description="[m]")
+    max_expansions: int | None = Field(default=None, ge=1, le=100_000)
+    max_candidates: int | None = Field(default=None, ge=1, le=500)
+
+
+class MissionIn(_In):
+    """The body of ``POST /v1/missions``: a map (inline), a robot, a cable and a start."""
+
+    map: MapIn | None = None
+    map_id: str | None = Field(default=None, max_length=200, description="a stored map")
+    robot: RobotIn | None = None
+    cable: CableIn
+    start: PoseIn
+    planner: PlannerIn | None = None
+    name: str | None = Field(default=None, max_length=200)
+    description: str | None = Field(default=None, max_length=2000)
+
+    def to_core(self) -> dict[str, Any]:
+        """The decoded-JSON form the core validates."""
+        return self.model_dump(mode="json", exclude_none=True)
+
+
+class GoalIn(_In):
+    """A goal position [m]."""
+
+    x: float
+    y: float
+
+
+class LegIn(_In):
+    """The body of ``POST /v1/missions/{id}/legs``."""
+
+    goal: GoalIn
+    h_signature: list[int] | None = Field(
+        default=None,
+        max_length=200,
+        description="the leg's class (e.g. an unwinding advice's); default: Algorithm 2's",
+    )
+    train: TrainingIn | None = Field(
+        default=None, description="also submit a training job for the leg"
+    )
+
+    def to_core(self) -> dict[str, Any]:
+        """Decoded JSON, unset options left out."""
+        return self.model_dump(mode="json", exclude_none=True)
+
+
+class ProgressIn(_In):
+    """The body of ``POST /v1/missions/{id}/progress``."""
+
+    poses: list[tuple[float, float, float]] | None = Field(
+        default=None,
+        min_length=1,
+        max_length=20_000,
+        description="driven poses [x, y, theta] ([m], [m], [rad]), from the robot's pose on",
+    )
+    measured_cable: list[PointIn] | None = Field(
+        default=None, min_length=2, max_length=5000, description="base first, robot last [m]"
+    )
+    done: bool = Field(default=True, description="the report ends its leg")
+    planned: bool = Field(
+        default=False, description="instead of poses: the robot drove the open leg's plan"
+    )
+
+    def to_core(self) -> dict[str, Any]:
+        """Decoded JSON, unset fields left out."""
+        return self.model_dump(mode="json", exclude_none=True)
+
+
 class _Out(BaseModel):
     model_config = ConfigDict(extra="allow")
 
@@ -197,4 +278,18 @@ class PolicyOut(_Out):
     sha256: str
     size_bytes: int
     created_at: str
+    links: dict[str, str]
+
+
+class MissionOut(_Out):
+    """A mission: its legs, every state, and the cable over time."""
+
+    id: str
+    version: int
+    created_at: str
+    updated_at: str
+    state: dict[str, Any]
+    open_leg: int | None
+    legs: list[dict[str, Any]]
+    history: list[dict[str, Any]]
     links: dict[str, str]

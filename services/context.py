@@ -8,6 +8,7 @@ import redis
 
 from services.job_store import JobStore
 from services.keys import Keys
+from services.mission_store import MissionStore
 from services.policy_store import PolicyStore
 from services.settings import ServiceSettings
 
@@ -30,6 +31,7 @@ class ServiceContext:
     redis: redis.Redis
     jobs: JobStore
     policies: PolicyStore
+    missions: MissionStore
 
     @classmethod
     def from_settings(cls, settings: ServiceSettings) -> ServiceContext:
@@ -48,6 +50,7 @@ class ServiceContext:
                 lease_timeout_s=settings.lease_timeout_s,
             ),
             policies=PolicyStore(raw, keys, retention_s=settings.policy_retention_s),
+            missions=MissionStore(text, keys, retention_s=settings.mission_retention_s),
         )
 
     @property

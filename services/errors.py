@@ -7,6 +7,7 @@ place (``api/errors.py``).
 from __future__ import annotations
 
 __all__ = [
+    "Conflict",
     "IdempotencyMismatch",
     "NotFound",
     "QueueFull",
@@ -31,6 +32,10 @@ class ServiceError(Exception):
 
 class NotFound(ServiceError):
     """No such resource for this tenant (another tenant's resource is also "not found")."""
+
+
+class Conflict(ServiceError):
+    """A resource changed too often while the request was being computed; retry it."""
 
 
 class IdempotencyMismatch(ServiceError):

@@ -44,6 +44,14 @@ class Keys:
         """String: ``<body sha256> <job id>`` for an Idempotency-Key of a tenant."""
         return f"{self.prefix}idem:{tenant}:{key_hash}"
 
+    def mission(self, mission_id: str) -> str:
+        """Hash: one mission record (its JSON, version and tenant; a leg's training job)."""
+        return f"{self.prefix}mission:{mission_id}"
+
+    def tenant_missions(self, tenant: str) -> str:
+        """Sorted set (all scores 0, ordered by member): ``<created_us>:<mission id>``."""
+        return f"{self.prefix}tenant:{tenant}:missions"
+
     def policy(self, policy_id: str) -> str:
         """Hash: one stored policy (zip bytes, sha256, metadata)."""
         return f"{self.prefix}policy:{policy_id}"

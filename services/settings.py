@@ -39,6 +39,11 @@ class ServiceSettings(BaseSettings):
     policy_retention_s: int = Field(
         default=30 * 24 * 3600, ge=60, description="Lifetime of a stored policy [s]."
     )
+    mission_retention_s: int = Field(
+        default=30 * 24 * 3600,
+        ge=60,
+        description="Lifetime of a mission after its last change [s].",
+    )
     max_obstacles: int = Field(
         default=MAX_OBSTACLES, ge=1, le=MAX_OBSTACLES, description="Most obstacles in a map."
     )

@@ -235,3 +235,25 @@ def test_the_class_is_the_previous_class_followed_by_the_track() -> None:
     assert m.state.h_signature == concat(h0, h_signature(loop, m.map.anchors)) == (1, 4, -1)
     m = report_progress(m, poses_along(loop[::-1]))
     assert m.state.h_signature == h0
+
+
+def test_a_track_the_cable_cannot_have_allowed_is_refused() -> None:
+    body = mission_body()
+    body["cable"] = {**body["cable"], "length": 12.0}
+    m = new_mission(body)
+    for goal in THREE_GOALS[:2]:  # the cable needs 6.51, then 11.46 m of the 12
+        m, plan, _ = request_leg(m, _goal(goal))
+        assert plan.guide is not None
+        m = report_progress(m, poses_along(plan.guide))
+    onward = poses_along([THREE_GOALS[1], (9.375, 9.375), THREE_GOALS[2]])
+    with pytest.raises(InvalidPath) as err:  # over square 6 the cable would need 13.66 m
+        report_progress(m, onward)
+    # named: the first pose that not even the taut cable reaches
+    assert err.value.field is not None and err.value.field.startswith("poses[")
+    assert "even pulled taut" in err.value.message
+    index = int(err.value.field[len("poses[") : -1])
+    h = h_signature([p[:2] for p in onward[: index + 1]], m.map.anchors)
+    need = shortest_path_in_class(
+        m.map, 0.0, m.state.base, onward[index][:2], concat(m.state.h_signature, h)
+    )
+    assert path_length(need) >= 12.0

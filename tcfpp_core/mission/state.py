@@ -482,28 +482,20 @@ def advance(
         simulated, _ = _simulate_cable(
             state, dense, index, problem_map, robot.radius, sim, max_expansions
         )
-        nodes = _checked(
-            state,
-            end,
-            problem_map,
-            robot,
-            settle_cable(problem_map, simulated),
-            last=last,
-            measured=False,
-        )
+        nodes = settle_cable(problem_map, simulated)
         shape = "simulated"
-    deployed = path_length(nodes)
-    taut, exact = _taut(problem_map, state.base, end.xy, h, deployed, max_expansions)
-    if shape == "simulated" and h_signature(_closed(nodes, end.xy), problem_map.anchors) != h:
-        # The model's cable cut over an obstacle (it has no collision response): keep the
-        # class, which no physical cable can change, and lay the cable taut.
-        try:
-            nodes = shortest_path_in_class(
-                problem_map, 0.0, state.base, end.xy, h, max_expansions=max_expansions
-            )
-            shape = "taut"
-        except NoPath:
-            pass
+    taut, exact = _taut(problem_map, state.base, end.xy, h, path_length(nodes), max_expansions)
+    if exact and taut > state.length * (1.0 + 1e-9):
+        raise InvalidPath(
+            f"after it the cable would be of class {list(h)}, which needs {taut:.2f} m even "
+            f"pulled taut, more than the cable's {state.length:g} m: no such track can have "
+            "been driven",
+            "poses",
+        )
+    if shape == "simulated":
+        nodes, shape = _simulated_shape(
+            state, end, problem_map, robot, nodes, h, last=last, budget=max_expansions
+        )
     return CableState(
         pose=end,
         base=state.base,
@@ -514,6 +506,37 @@ def advance(
         taut_exact=exact,
         shape=shape,
     )
+
+
+def _simulated_shape(
+    state: CableState,
+    end: Pose,
+    wmap: WorldMap,
+    robot: Robot,
+    settled: Polyline,
+    h: HSignature,
+    *,
+    last: int,
+    budget: int,
+) -> tuple[Polyline, str]:
+    """The settled simulated cable, or the taut cable of class ``h`` where the model's
+    cable cannot be kept: it has no collision response, so a dragged chain can cut over an
+    obstacle (its class then contradicts ``h``, which no physical cable can change), and
+    settling a cut-over chain can lengthen it past the cable's length."""
+    try:
+        if h_signature(_closed(settled, end.xy), wmap.anchors) == h:
+            kept = _checked(state, end, wmap, robot, settled, last=last, measured=False)
+            return kept, "simulated"
+    except InvalidProblem as exc:
+        if not (exc.field or "").startswith("cable"):
+            raise
+    try:
+        taut = shortest_path_in_class(wmap, 0.0, state.base, end.xy, h, max_expansions=budget)
+    except NoPath:
+        raise InvalidPath(
+            f"the simulated cable cannot be laid in class {list(h)} (search budget)", "poses"
+        ) from None
+    return _checked(state, end, wmap, robot, taut, last=last, measured=False), "taut"
 
 
 def _checked(

@@ -1,0 +1,106 @@
+"""``/v1/missions``: a robot's sequence of goals, the cable state carried from leg to leg."""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from fastapi import APIRouter, Depends, Query, Request, Response
+
+from api.deps import Ctx, Dispatch, Settings, Tenant, require_json
+from api.links import with_mission_links
+from api.schemas import LegIn, MissionIn, MissionOut, ProgressIn
+from services import missions
+from tcfpp_core.exceptions import InvalidOption
+
+router = APIRouter(prefix="/v1/missions", tags=["missions"])
+
+
+@router.post(
+    "",
+    status_code=201,
+    dependencies=[Depends(require_json)],
+    response_model=MissionOut,
+    summary="Start a mission",
+)
+def create_mission(
+    body: MissionIn, response: Response, ctx: Ctx, settings: Settings, tenant: Tenant
+) -> dict[str, Any]:
+    """201 and the mission: its first state (the cable's class and taut length at the start)."""
+    if body.planner is not None and body.planner.method == "yen" and not settings.allow_yen:
+        raise InvalidOption(
+            "method=yen is disabled on this server (TCFPP_ALLOW_YEN)", "planner.method"
+        )
+    view = with_mission_links(missions.create_mission(ctx, tenant=tenant, body=body.to_core()))
+    response.headers["Location"] = view["links"]["self"]
+    return view
+
+
+@router.get(
+    "/{mission_id}",
+    response_model=MissionOut,
+    responses={200: {"content": {"image/png": {}}}},
+    summary="Get a mission (JSON, or its picture)",
+)
+def get_mission(
+    mission_id: str,
+    request: Request,
+    ctx: Ctx,
+    tenant: Tenant,
+    format: Literal["json", "png"] | None = Query(
+        None, description="png: the picture of the whole mission (as Accept: image/png)"
+    ),
+) -> Any:
+    """Legs, every state, the cable's class and length over time; or the picture."""
+    accept = request.headers.get("accept", "")
+    if format == "png" or (format is None and "image/png" in accept):
+        png = missions.mission_png(ctx, tenant=tenant, mission_id=mission_id)
+        return Response(content=png, media_type="image/png")
+    return with_mission_links(missions.get_mission(ctx, tenant=tenant, mission_id=mission_id))
+
+
+@router.post(
+    "/{mission_id}/legs",
+    dependencies=[Depends(require_json)],
+    responses={201: {"description": "the leg was added"}, 200: {"description": "refused"}},
+    summary="Plan the next leg",
+)
+def plan_leg(
+    mission_id: str,
+    body: LegIn,
+    response: Response,
+    ctx: Ctx,
+    dispatcher: Dispatch,
+    settings: Settings,
+    tenant: Tenant,
+) -> dict[str, Any]:
+    """Synchronous: feasibility, reference path and guide, the cable's class after the leg,
+    required and remaining length. 201 when the leg is added; 200 with ``feasible: false``
+    and the unwinding advice when refused. The open leg, if not reported, is taken as
+    driven first."""
+    answer, created = missions.plan_leg(
+        ctx,
+        dispatcher,
+        tenant=tenant,
+        mission_id=mission_id,
+        body=body.to_core(),
+        max_active=settings.max_active_jobs_per_tenant,
+    )
+    response.status_code = 201 if created else 200
+    job = answer.get("training_job")
+    if job and job.get("id"):
+        answer["training_job"] = {**job, "links": {"self": f"/v1/training-jobs/{job['id']}"}}
+    return answer
+
+
+@router.post(
+    "/{mission_id}/progress",
+    dependencies=[Depends(require_json)],
+    response_model=MissionOut,
+    summary="Report the robot's progress",
+)
+def report_progress(mission_id: str, body: ProgressIn, ctx: Ctx, tenant: Tenant) -> dict[str, Any]:
+    """The driven poses (optionally a measured cable) advance the cable state; or
+    ``planned: true``: the robot drove the open leg's plan. Returns the mission."""
+    return with_mission_links(
+        missions.report(ctx, tenant=tenant, mission_id=mission_id, body=body.to_core())
+    )
