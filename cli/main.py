@@ -32,6 +32,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "render": ("cli.render", "draw a problem, paths and a trace to a PNG"),
     "train": ("cli.train", "train a TCFPP policy with DQN and print the planned path"),
     "baseline": ("cli.baseline", "plan with a homotopic baseline (dijkstra, voronoi)"),
+    "mission": ("cli.mission", "a mission in a local file: new, leg, progress, show"),
     "serve": ("cli.serve", "run the HTTP API (with an embedded Redis and worker by default)"),
     "worker": ("cli.worker", "run a Celery training worker"),
 }
