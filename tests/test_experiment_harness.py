@@ -202,6 +202,7 @@ def test_every_run_table_has_one_line_per_case_and_seed_in_group_order() -> None
             0.0,
             seed=1,
             tracking_reached_goal="True",
+            plan_source="snapshot@4000",
             train_goal_rate=0.25,
         ),
     ]
@@ -216,7 +217,7 @@ def test_every_run_table_has_one_line_per_case_and_seed_in_group_order() -> None
         ("two-bars-1", "0"),
     ]
     d1s1 = body[1]
-    assert d1s1[2] == "yes" and d1s1[4] == "10.00 / 6.00 / 0.00"
+    assert d1s1[2] == "yes (snapshot@4000)" and d1s1[4] == "10.00 / 6.00 / 0.00"
     assert d1s1[5] == "–"  # no Voronoi row for that run
     assert d1s1[6] == "10.50 / 0.50 / 0.00" and d1s1[7] == "0.25"
     assert body[0][2] == "no" and body[3][4] == "–"

@@ -261,9 +261,14 @@ def _goal_target(tc: list[dict[str, str]]) -> str:
 
 
 def _plan_cell(t: dict[str, str] | None) -> str:
+    """``yes (final)``, ``yes (snapshot@N)`` or ``no``: whether the plan reaches the goal by
+    tracking, and which policy's plan it is."""
     if t is None:
         return "–"
-    return "yes" if _reached(t) else "no"
+    source = t.get("plan_source") or ""
+    if not _reached(t):
+        return "no"
+    return f"yes ({source})" if source else "yes"
 
 
 def _triple(row: dict[str, str] | None) -> str:
@@ -275,7 +280,8 @@ def _triple(row: dict[str, str] | None) -> str:
 def runs_markdown(rows: Sequence[dict[str, str]], variant: str = "default") -> str:
     """Every run of a variant, one line per case and seed, in the paper's group order.
 
-    Columns: whether the TCFPP policy reached the goal, the class the baselines were given
+    Columns: whether the TCFPP plan reached the goal by tracking (and which policy's plan
+    it is), the class the baselines were given
     (and where it came from), ``L_path / N_co / N_cr`` of each method, and the training's
     goal rate over its last 100 episodes and speed.
     """
@@ -291,7 +297,7 @@ def runs_markdown(rows: Sequence[dict[str, str]], variant: str = "default") -> s
         return g, n, int(seed) if seed.isdigit() else -1, key
 
     lines = [
-        "| case | seed | TCFPP reached goal | class given to baselines | "
+        "| case | seed | TCFPP plan reaches goal (policy) | class given to baselines | "
         + " | ".join(f"{METHOD_TITLES[m]} L / N_co / N_cr" for m in METHODS)
         + " | training goal rate | train steps/s |",
         "|---" * (6 + len(METHODS)) + "|",
