@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterator
+from collections.abc import AsyncIterator, Iterator
+from contextlib import asynccontextmanager
 
 from fastapi import Depends, FastAPI
 from prometheus_client import CollectorRegistry, Counter, Histogram
@@ -23,6 +24,7 @@ from api.routes import (
     training_jobs,
 )
 from api.settings import ApiSettings
+from services.compute import ComputePool, RateLimiter
 from services.context import ServiceContext
 from services.dispatch import Dispatcher
 from worker.celery_app import CeleryDispatcher, make_celery
@@ -61,11 +63,28 @@ class _JobsCollector(Collector):
 def create_app(settings: ApiSettings | None = None) -> FastAPI:
     """Build the API for ``settings`` (default: from the ``TCFPP_*`` environment)."""
     settings = settings or ApiSettings()
+    exposure = settings.exposure_problem()
+    if exposure is not None:
+        raise RuntimeError(exposure)
     ctx = ServiceContext.from_settings(settings)
     # The one place the API names the Celery implementation; everything else sees the
     # Dispatcher protocol (app.state.dispatcher, the Dispatch dependency).
     dispatcher: Dispatcher = CeleryDispatcher(make_celery(settings), ctx.redis)
+    light, heavy = settings.lanes()
+    compute = ComputePool(
+        light=light,
+        heavy=heavy,
+        task_timeout_s=settings.task_timeout_s,
+        max_heavy_per_tenant=settings.max_heavy_per_tenant,
+    )
+
+    @asynccontextmanager
+    async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
+        yield
+        compute.close()
+
     app = FastAPI(
+        lifespan=lifespan,
         title="TCFPP planning service",
         version="1.0.0",
         description="Tangle- and contact-free path planning for tethered mobile robots: "
@@ -75,6 +94,8 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
     app.state.ctx = ctx
     app.state.dispatcher = dispatcher
     app.state.key_digests = settings.key_digests()
+    app.state.compute = compute
+    app.state.rate_limiter = RateLimiter(settings.rate_limit_per_s, settings.rate_burst)
     registry = CollectorRegistry()
     requests = Counter(
         "tcfpp_http_requests",

@@ -20,11 +20,13 @@ from services.errors import (
     Conflict,
     IdempotencyMismatch,
     NotFound,
+    Overloaded,
     QueueFull,
+    RateLimited,
     ServiceError,
     Unavailable,
 )
-from tcfpp_core.exceptions import InfeasibleGoal, NoPath, TcfppError
+from tcfpp_core.exceptions import InfeasibleGoal, LimitExceeded, NoPath, TcfppError, TooComplex
 
 __all__ = ["PROBLEM_JSON", "ApiError", "install_error_handlers", "problem_response"]
 
@@ -111,6 +113,18 @@ def _validation(request: Request, exc: RequestValidationError) -> JSONResponse:
 
 
 def _core(request: Request, exc: TcfppError) -> JSONResponse:
+    if isinstance(exc, LimitExceeded | TooComplex):
+        too_complex = isinstance(exc, TooComplex)
+        body_errors = [{"field": exc.field or "body", "message": exc.message, "limit": exc.limit}]
+        resp = problem_response(
+            request,
+            422,
+            "too-complex" if too_complex else "limit-exceeded",
+            "Too complex to plan within the limits" if too_complex else "Limit exceeded",
+            str(exc),
+            errors=body_errors,
+        )
+        return resp
     if isinstance(exc, InfeasibleGoal):
         slug, title = "infeasible-goal", "Goal unreachable with this cable"
     elif isinstance(exc, NoPath):
@@ -145,6 +159,24 @@ def _service(request: Request, exc: ServiceError) -> JSONResponse:
             exc.message,
             errors=errors,
             headers={"Retry-After": "1"},
+        )
+    if isinstance(exc, RateLimited):
+        return problem_response(
+            request,
+            429,
+            "rate-limited",
+            "Too many requests",
+            exc.message,
+            headers={"Retry-After": str(exc.retry_after_s)},
+        )
+    if isinstance(exc, Overloaded):
+        return problem_response(
+            request,
+            503,
+            "overloaded",
+            "Planning capacity exhausted",
+            exc.message,
+            headers={"Retry-After": str(exc.retry_after_s)},
         )
     if isinstance(exc, QueueFull):
         return problem_response(

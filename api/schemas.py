@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, Strict
 
 __all__ = [
     "CableIn",
@@ -28,7 +28,14 @@ __all__ = [
     "TrainingJobOut",
 ]
 
-PointIn = tuple[float, float]
+# Strict scalars: "15" or true where a number is expected is an error (422 naming the
+# field), not coerced; an integer is a number. A client generated from the OpenAPI
+# schema expects exactly this.
+Num = Annotated[float, Strict()]
+Int = Annotated[int, Strict()]
+Bool = Annotated[bool, Strict()]
+
+PointIn = tuple[Num, Num]
 
 
 class _In(BaseModel):
@@ -56,30 +63,30 @@ ObstacleIn = Annotated[RectangleIn | PolygonIn, Field(discriminator="type")]
 class MapIn(_In):
     """The world ``[0, width] x [0, height]`` [m]; obstacle k is the k-th entry (1-based)."""
 
-    width: float = Field(gt=0)
-    height: float = Field(gt=0)
+    width: Num = Field(gt=0)
+    height: Num = Field(gt=0)
     obstacles: list[ObstacleIn] = Field(default_factory=list)
 
 
 class RobotIn(_In):
     """The robot disc."""
 
-    radius: float = Field(default=0.5, gt=0, description="[m], paper §5.3: 0.5")
+    radius: Num = Field(default=0.5, gt=0, description="[m], paper §5.3: 0.5")
 
 
 class PoseIn(_In):
     """A pose: position [m] and heading [rad]."""
 
-    x: float
-    y: float
-    theta: float | None = None
+    x: Num
+    y: Num
+    theta: Num | None = None
 
 
 class CableIn(_In):
     """The cable: base [m], length [m], and the deployed cable (Scenario 2) if any."""
 
     base: PointIn
-    length: float = Field(gt=0)
+    length: Num = Field(gt=0)
     nodes: list[PointIn] | None = Field(default=None, max_length=5000)
 
 
@@ -104,27 +111,27 @@ class EvaluationIn(_In):
 
     problem: ProblemIn
     path: list[PointIn] = Field(min_length=2, max_length=10_000)
-    record_trace: bool = False
+    record_trace: Bool = False
 
 
 class TrainingIn(_In):
     """DQN options (paper Table 1 defaults; every field optional)."""
 
-    total_timesteps: int | None = Field(default=None, description="[steps], default 300000")
-    seed: int | None = Field(default=None, description="seeds everything; default 0")
-    learning_rate: float | None = None
-    gamma: float | None = None
-    buffer_size: int | None = None
-    batch_size: int | None = None
-    target_update_interval: int | None = None
-    learning_starts: int | None = None
-    exploration_fraction: float | None = None
-    exploration_initial_eps: float | None = None
-    exploration_final_eps: float | None = None
-    net_arch: list[int] | None = Field(default=None, max_length=8)
-    train_freq: int | None = None
-    gradient_steps: int | None = None
-    max_grad_norm: float | None = None
+    total_timesteps: Int | None = Field(default=None, description="[steps], default 300000")
+    seed: Int | None = Field(default=None, description="seeds everything; default 0")
+    learning_rate: Num | None = None
+    gamma: Num | None = None
+    buffer_size: Int | None = None
+    batch_size: Int | None = None
+    target_update_interval: Int | None = None
+    learning_starts: Int | None = None
+    exploration_fraction: Num | None = None
+    exploration_initial_eps: Num | None = None
+    exploration_final_eps: Num | None = None
+    net_arch: list[Int] | None = Field(default=None, max_length=8)
+    train_freq: Int | None = None
+    gradient_steps: Int | None = None
+    max_grad_norm: Num | None = None
 
 
 class TrainingJobIn(_In):
@@ -151,12 +158,12 @@ class PlannerIn(_In):
     """Algorithm 2's method and budgets for every leg of a mission (``HomotopyParams``)."""
 
     method: Literal["default", "yen"] | None = None
-    k: int | None = Field(default=None, ge=1, le=500, description="Yen's k (method yen)")
-    grid_resolution: float | None = Field(default=None, description="[m], method yen")
-    quad_segs: int | None = None
-    bound_margin: float | None = Field(default=None, description="[m]")
-    max_expansions: int | None = Field(default=None, ge=1, le=100_000)
-    max_candidates: int | None = Field(default=None, ge=1, le=500)
+    k: Int | None = Field(default=None, ge=1, le=500, description="Yen's k (method yen)")
+    grid_resolution: Num | None = Field(default=None, description="[m], method yen")
+    quad_segs: Int | None = None
+    bound_margin: Num | None = Field(default=None, description="[m]")
+    max_expansions: Int | None = Field(default=None, ge=1, le=100_000)
+    max_candidates: Int | None = Field(default=None, ge=1, le=500)
 
 
 class MissionIn(_In):
@@ -179,15 +186,15 @@ class MissionIn(_In):
 class GoalIn(_In):
     """A goal position [m]."""
 
-    x: float
-    y: float
+    x: Num
+    y: Num
 
 
 class LegIn(_In):
     """The body of ``POST /v1/missions/{id}/legs``."""
 
     goal: GoalIn
-    h_signature: list[int] | None = Field(
+    h_signature: list[Int] | None = Field(
         default=None,
         max_length=200,
         description="the leg's class (e.g. an unwinding advice's); default: Algorithm 2's",
@@ -204,7 +211,7 @@ class LegIn(_In):
 class ProgressIn(_In):
     """The body of ``POST /v1/missions/{id}/progress``."""
 
-    poses: list[tuple[float, float, float]] | None = Field(
+    poses: list[tuple[Num, Num, Num]] | None = Field(
         default=None,
         min_length=1,
         max_length=20_000,
@@ -213,8 +220,8 @@ class ProgressIn(_In):
     measured_cable: list[PointIn] | None = Field(
         default=None, min_length=2, max_length=5000, description="base first, robot last [m]"
     )
-    done: bool = Field(default=True, description="the report ends its leg")
-    planned: bool = Field(
+    done: Bool = Field(default=True, description="the report ends its leg")
+    planned: Bool = Field(
         default=False, description="instead of poses: the robot drove the open leg's plan"
     )
 

@@ -3,12 +3,19 @@
 from __future__ import annotations
 
 import hashlib
+import ipaddress
+import json
+import os
 from typing import Annotated
 
 from pydantic import Field, SecretStr, field_validator
 from pydantic_settings import NoDecode
 
+from services.compute import LaneConfig
+from services.limits import PlanningLimits
 from services.settings import ServiceSettings
+
+_FORBIDDEN_KEY_CHARS = "[]\"'"
 
 __all__ = ["ApiSettings"]
 
@@ -18,8 +25,83 @@ class ApiSettings(ServiceSettings):
 
     api_keys: Annotated[list[SecretStr], NoDecode] = Field(
         default_factory=list,
-        description="Comma-separated API keys; each key is a tenant. Empty: no "
-        "authentication, one anonymous tenant.",
+        description="API keys, comma-separated or a JSON list of strings; each key is a "
+        "tenant. Keys may not contain brackets or quotes. Empty: no authentication, one "
+        "anonymous tenant.",
+    )
+    public_addr: str | None = Field(
+        default=None,
+        description="The host address the API is published on when that is not `host` "
+        "(compose sets it from TCFPP_PUBLISH_ADDR). A non-loopback address, or host, "
+        "needs TCFPP_API_KEYS: the API refuses to start without them.",
+    )
+    max_total_vertices: int = Field(
+        default=PlanningLimits.max_total_vertices,
+        ge=3,
+        description="Most polygon vertices, summed over a map's obstacles (a rectangle "
+        "counts 4); more get 422 limit-exceeded.",
+    )
+    max_cable_nodes: int = Field(
+        default=PlanningLimits.max_cable_nodes,
+        ge=2,
+        description="Most points of a deployed cable; more get 422 limit-exceeded.",
+    )
+    max_grid_cells: int = Field(
+        default=PlanningLimits.max_grid_cells,
+        ge=1,
+        description="Most cells of a map at 0.1 m ((width/0.1)*(height/0.1)); a larger map "
+        "gets 422 limit-exceeded.",
+    )
+    max_search_bytes: int = Field(
+        default=PlanningLimits.max_search_bytes,
+        ge=1 << 20,
+        description="Memory budget of each search enumeration [B]; past it, 422 too-complex.",
+    )
+    plan_deadline_s: float = Field(
+        default=PlanningLimits.deadline_s,
+        gt=0,
+        description="Wall-clock budget of a reference path, checked inside the search [s]; "
+        "past it, 422 too-complex.",
+    )
+    task_timeout_s: float = Field(
+        default=30.0,
+        gt=0,
+        description="A planning or evaluation task still running after this is killed [s] "
+        "(422 too-complex, limit task_timeout_s).",
+    )
+    light_workers: int = Field(
+        default=0,
+        ge=0,
+        description="Processes of the light planning lane per API process (0: one per CPU).",
+    )
+    heavy_workers: int = Field(
+        default=1, ge=1, description="Processes of the heavy lane per API process."
+    )
+    light_queue: int = Field(
+        default=64, ge=0, description="Light tasks accepted beyond the running ones; then 503."
+    )
+    heavy_queue: int = Field(
+        default=8, ge=0, description="Heavy tasks accepted beyond the running ones; then 503."
+    )
+    heavy_nice: int = Field(
+        default=10,
+        ge=0,
+        le=19,
+        description="Scheduling niceness of the heavy lane's processes (light ones go first).",
+    )
+    max_heavy_per_tenant: int = Field(
+        default=4,
+        ge=1,
+        description="Heavy tasks (running or queued) one tenant may hold; more get 429.",
+    )
+    rate_limit_per_s: float = Field(
+        default=1000.0,
+        gt=0,
+        description="Planning and evaluation requests per second per tenant and API "
+        "process (token bucket); more get 429.",
+    )
+    rate_burst: int = Field(
+        default=2000, ge=1, description="Token-bucket depth of the per-tenant rate limit."
     )
     max_body_bytes: int = Field(
         default=1_048_576, ge=1024, description="Largest request body accepted [bytes]."
@@ -50,8 +132,61 @@ class ApiSettings(ServiceSettings):
     @classmethod
     def _split(cls, value: object) -> object:
         if isinstance(value, str):
-            return [k.strip() for k in value.split(",") if k.strip()]
+            text = value.strip()
+            if text.startswith("["):
+                try:
+                    value = json.loads(text)
+                except ValueError:
+                    raise ValueError(
+                        "TCFPP_API_KEYS starts with '[' but is not a JSON list of strings"
+                    ) from None
+                if not isinstance(value, list) or not all(isinstance(k, str) for k in value):
+                    raise ValueError("TCFPP_API_KEYS as JSON must be a list of strings")
+            else:
+                value = text.split(",")
+            keys = [k.strip() for k in value if k.strip()]
+            for i, k in enumerate(keys):
+                if any(c in k for c in _FORBIDDEN_KEY_CHARS):
+                    raise ValueError(
+                        f"TCFPP_API_KEYS: key {i + 1} contains a bracket or a quote; give "
+                        'the keys comma-separated (a,b) or as a JSON list (["a","b"])'
+                    )
+            return keys
         return value
+
+    def planning_limits(self) -> PlanningLimits:
+        """The limits of one planning request (:class:`~services.limits.PlanningLimits`)."""
+        return PlanningLimits(
+            max_total_vertices=self.max_total_vertices,
+            max_cable_nodes=self.max_cable_nodes,
+            max_grid_cells=self.max_grid_cells,
+            max_search_bytes=self.max_search_bytes,
+            deadline_s=self.plan_deadline_s,
+        )
+
+    def lanes(self) -> tuple[LaneConfig, LaneConfig]:
+        """The light and the heavy lane of each API process."""
+        light = self.light_workers or max(1, os.cpu_count() or 1)
+        return (
+            LaneConfig(light, self.light_queue),
+            LaneConfig(self.heavy_workers, self.heavy_queue, nice=self.heavy_nice),
+        )
+
+    def exposure_problem(self) -> str | None:
+        """Why the API must not start as configured (published without keys), or ``None``."""
+        if self.api_keys:
+            return None
+        addr = self.public_addr or self.host
+        try:
+            loopback = ipaddress.ip_address(addr).is_loopback
+        except ValueError:
+            loopback = addr == "localhost"
+        if loopback:
+            return None
+        return (
+            f"the API would be reachable on {addr} without authentication; set "
+            "TCFPP_API_KEYS, or publish on 127.0.0.1"
+        )
 
     def key_digests(self) -> list[str]:
         """SHA-256 digests of the configured keys (the keys themselves are not kept around)."""

@@ -34,6 +34,8 @@ def run(args: argparse.Namespace) -> int:
     """Serve until interrupted."""
     from pathlib import Path
 
+    from pydantic import ValidationError
+
     from api.settings import ApiSettings
     from cli._embedded import DataDirInUse, EmbeddedRedis, Supervisor, default_data_dir
     from tcfpp_core.exceptions import InvalidOption
@@ -43,7 +45,16 @@ def run(args: argparse.Namespace) -> int:
         for k, v in (("host", args.host), ("port", args.port), ("api_workers", args.workers))
         if v is not None
     }
-    settings = ApiSettings(**overrides)
+    try:
+        settings = ApiSettings(**overrides)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        field = ".".join(str(p) for p in err.get("loc", ())) or "settings"
+        msg = str(err.get("msg", "invalid")).removeprefix("Value error, ")
+        raise InvalidOption(msg, f"TCFPP_{field.upper()}") from None
+    problem = settings.exposure_problem()
+    if problem is not None:
+        raise InvalidOption(problem, "TCFPP_API_KEYS")
     env = dict(os.environ)
     if settings.redis_url:
         os.execvpe(

@@ -10,7 +10,9 @@ __all__ = [
     "Conflict",
     "IdempotencyMismatch",
     "NotFound",
+    "Overloaded",
     "QueueFull",
+    "RateLimited",
     "ServiceError",
     "Unavailable",
 ]
@@ -52,3 +54,19 @@ class QueueFull(ServiceError):
 
 class Unavailable(ServiceError):
     """A backing service (Redis, the broker) does not answer."""
+
+
+class Overloaded(Unavailable):
+    """The planning lanes are full; retry after ``retry_after_s`` seconds (503)."""
+
+    def __init__(self, message: str, retry_after_s: int) -> None:
+        super().__init__(message, None)
+        self.retry_after_s = retry_after_s
+
+
+class RateLimited(ServiceError):
+    """The tenant sends faster than its rate limit, or holds its share of a lane (429)."""
+
+    def __init__(self, message: str, retry_after_s: int) -> None:
+        super().__init__(message, None)
+        self.retry_after_s = retry_after_s

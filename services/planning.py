@@ -10,16 +10,22 @@ from __future__ import annotations
 import threading
 from typing import Any
 
+import orjson
+
+from services.limits import PlanningLimits
 from tcfpp_core.exceptions import InvalidOption, InvalidPath, TcfppError
 from tcfpp_core.problem import Problem, parse_point, problem_from_dict
 
 __all__ = [
     "CPU_SLOT",
+    "dumps",
     "evaluate",
+    "evaluate_json",
     "get_map",
     "list_maps",
     "parse_problem",
     "reference_path",
+    "reference_path_json",
     "reference_path_result",
 ]
 
@@ -44,7 +50,9 @@ def parse_problem(data: dict[str, Any], *, max_obstacles: int, where: str = "") 
     except TcfppError as exc:
         if not where:
             raise
-        raise type(exc)(exc.message, _prefix(where, exc.field)) from None
+        err = type(exc)(exc.message, _prefix(where, exc.field))
+        err.__dict__.update({k: v for k, v in exc.__dict__.items() if k != "field"})
+        raise err from None
 
 
 def _prefix(where: str, field: str | None) -> str | None:
@@ -53,24 +61,63 @@ def _prefix(where: str, field: str | None) -> str | None:
     return f"{where}.{field}" if field else where
 
 
-def reference_path_result(problem: Problem, *, method: str = "default", k: int = 120) -> Any:
-    """The core's ``ReferencePathResult`` for a validated problem (Algorithms 1 and 2)."""
+def _default(obj: object) -> object:
+    # numpy scalars and arrays, which the core's results may hold
+    if hasattr(obj, "tolist"):
+        return obj.tolist()
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
+def dumps(value: object) -> bytes:
+    """JSON bytes of a result (orjson: a few times faster than ``json`` on these)."""
+    return orjson.dumps(value, default=_default, option=orjson.OPT_SERIALIZE_NUMPY)
+
+
+def reference_path_result(
+    problem: Problem,
+    *,
+    method: str = "default",
+    k: int = 120,
+    limits: PlanningLimits | None = None,
+) -> Any:
+    """The core's ``ReferencePathResult`` for a validated problem (Algorithms 1 and 2).
+
+    ``limits`` gives the search its memory budget and deadline (none without).
+    """
     from tcfpp_core.homotopy.reference import HomotopyParams, compute_reference_path
 
     if method not in ("default", "yen"):
         raise InvalidOption(f"must be 'default' or 'yen', got {method!r}", "method")
-    params = HomotopyParams(method=method, k=k)
+    budget: dict[str, Any] = {}
+    if limits is not None:
+        budget = {"max_search_bytes": limits.max_search_bytes, "deadline_s": limits.deadline_s}
+    params = HomotopyParams(method=method, k=k, **budget)
     with CPU_SLOT:
         return compute_reference_path(problem, params)
 
 
 def reference_path(
-    data: dict[str, Any], *, max_obstacles: int, method: str = "default", k: int = 120
+    data: dict[str, Any],
+    *,
+    max_obstacles: int,
+    method: str = "default",
+    k: int = 120,
+    limits: PlanningLimits | None = None,
 ) -> dict[str, Any]:
     """``POST /v1/reference-paths``: the reference-path response JSON (``docs/homotopy.md``)."""
     problem = parse_problem(data, max_obstacles=max_obstacles)
-    out: dict[str, Any] = reference_path_result(problem, method=method, k=k).to_dict()
+    result = reference_path_result(problem, method=method, k=k, limits=limits)
+    out: dict[str, Any] = result.to_dict()
     return out
+
+
+def reference_path_json(
+    data: dict[str, Any], max_obstacles: int, method: str, k: int, limits: PlanningLimits
+) -> bytes:
+    """:func:`reference_path` as JSON bytes: what a planning worker process returns."""
+    return dumps(
+        reference_path(data, max_obstacles=max_obstacles, method=method, k=k, limits=limits)
+    )
 
 
 def evaluate(
@@ -99,6 +146,25 @@ def evaluate(
         evaluation = evaluate_path(problem, pts, record_trace=record_trace)
     result: dict[str, Any] = evaluation.to_dict()
     return result
+
+
+def evaluate_json(
+    data: dict[str, Any],
+    path: list[list[float]],
+    max_obstacles: int,
+    max_path_points: int,
+    record_trace: bool,
+) -> bytes:
+    """:func:`evaluate` as JSON bytes: what a planning worker process returns."""
+    return dumps(
+        evaluate(
+            data,
+            path,
+            max_obstacles=max_obstacles,
+            max_path_points=max_path_points,
+            record_trace=record_trace,
+        )
+    )
 
 
 def list_maps() -> list[dict[str, Any]]:

@@ -13,8 +13,10 @@ __all__ = [
     "InvalidOption",
     "InvalidPath",
     "InvalidProblem",
+    "LimitExceeded",
     "NoPath",
     "TcfppError",
+    "TooComplex",
 ]
 
 
@@ -33,6 +35,11 @@ class TcfppError(Exception):
 
     def __str__(self) -> str:
         return f"{self.field}: {self.message}" if self.field else self.message
+
+    def __reduce__(self) -> tuple[object, ...]:
+        # Whole across processes (the service's worker pools): the default pickling of an
+        # exception keeps only ``args``, which would lose ``field`` and ``limit``.
+        return (type(self), (self.message, self.field), dict(self.__dict__))
 
 
 class InvalidProblem(TcfppError, ValueError):
@@ -53,3 +60,31 @@ class NoPath(TcfppError):
 
 class InfeasibleGoal(TcfppError):
     """The goal cannot be reached with this cable placement and length."""
+
+
+class LimitExceeded(InvalidProblem):
+    """The input is well-formed but larger than a documented limit of the server.
+
+    Args:
+        message: human-readable explanation (says the limit and the value sent).
+        field: the offending input field.
+        limit: name of the limit (``"max_total_vertices"``, ...).
+    """
+
+    def __init__(self, message: str, field: str | None = None, *, limit: str = "") -> None:
+        super().__init__(message, field)
+        self.limit = limit
+
+
+class TooComplex(TcfppError):
+    """The problem could not be planned within the search budget (memory or deadline).
+
+    Args:
+        message: human-readable explanation.
+        field: the input field the cost comes from, if one does (often ``None``).
+        limit: name of the budget that was hit (``"max_search_bytes"``, ``"deadline_s"``).
+    """
+
+    def __init__(self, message: str, field: str | None = None, *, limit: str = "") -> None:
+        super().__init__(message, field)
+        self.limit = limit

@@ -14,8 +14,10 @@ from api.deps import Dispatch
 router = APIRouter(tags=["operations"])
 
 
+# ``async`` and dependency-free: answered on the event loop, never behind the thread pool
+# or the planning lanes.
 @router.get("/healthz", summary="Liveness")
-def healthz() -> dict[str, str]:
+async def healthz() -> dict[str, str]:
     """The process is up."""
     return {"status": "ok"}
 

@@ -1,31 +1,58 @@
-"""``/v1/reference-paths``: the homotopy-aware reference path, synchronously."""
+"""``/v1/reference-paths``: the homotopy-aware reference path, computed in a planning lane."""
 
 from __future__ import annotations
 
 from typing import Any, Literal
 
-from fastapi import APIRouter, Depends, Query
+from fastapi import APIRouter, Depends, Query, Request, Response
 
-from api.deps import Settings, require_json
+from api.compute import run_json
+from api.deps import Settings, Tenant, require_json
 from api.schemas import ProblemIn
-from services import planning
+from services import limits, planning
+from services.compute import Lane
 from tcfpp_core.exceptions import InvalidOption
 
 router = APIRouter(prefix="/v1/reference-paths", tags=["reference paths"])
 
 
-# A plain ``def``: FastAPI runs it in its thread pool, so the CPU-bound search never
-# blocks the event loop.
-@router.post("", dependencies=[Depends(require_json)], summary="Plan a reference path")
-def create_reference_path(
+# ``async``: the search runs in a worker process (services/compute.py); the event loop
+# only validates, dispatches and forwards the answer's bytes.
+@router.post(
+    "",
+    dependencies=[Depends(require_json)],
+    summary="Plan a reference path",
+    response_model=dict[str, Any],
+    responses={
+        422: {"description": "invalid input, a limit exceeded, or too complex to plan"},
+        429: {"description": "rate limit"},
+        503: {"description": "the planning lanes are full (Retry-After)"},
+    },
+)
+async def create_reference_path(
     problem: ProblemIn,
+    request: Request,
     settings: Settings,
+    tenant: Tenant,
     method: Literal["default", "yen"] = Query("default", description="enumeration method"),
     k: int = Query(120, ge=1, le=500, description="Yen's k (method=yen only)"),
-) -> dict[str, Any]:
+) -> Response:
     """Whether the goal is reachable with this cable and, if so, the reference path."""
     if method == "yen" and not settings.allow_yen:
         raise InvalidOption("method=yen is disabled on this server (TCFPP_ALLOW_YEN)", "method")
-    return planning.reference_path(
-        problem.to_core(), max_obstacles=settings.max_obstacles, method=method, k=k
+    lim = settings.planning_limits()
+    data = problem.to_core()
+    limits.check_problem(data, lim)
+    limits.check_candidates(k, lim)
+    lane: Lane = "light" if limits.is_light(data, lim, method=method) else "heavy"
+    return await run_json(
+        request,
+        tenant,
+        lane,
+        planning.reference_path_json,
+        data,
+        settings.max_obstacles,
+        method,
+        k,
+        lim,
     )

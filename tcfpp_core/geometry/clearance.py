@@ -10,11 +10,12 @@ the free-space model (a boundary polygon, holes) changes :func:`clearance_field`
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import Protocol
 
+import cachetools
 import numpy as np
 import shapely
 from shapely.geometry import LineString
@@ -23,7 +24,7 @@ from shapely.geometry.base import BaseGeometry
 
 from tcfpp_core._types import FloatArray, Point
 
-__all__ = ["ClearanceField", "MapLike", "clearance_field", "path_clearance"]
+__all__ = ["FIELD_CACHE_BYTES", "ClearanceField", "MapLike", "clearance_field", "path_clearance"]
 
 
 class MapLike(Protocol):
@@ -44,7 +45,9 @@ class MapLike(Protocol):
     def __hash__(self) -> int: ...
 
 
-_FIELD_CACHE_SIZE = 64
+FIELD_CACHE_BYTES = 64 * 1024 * 1024
+"""Most bytes [B] of clearance fields kept per process (estimated from their coordinates);
+least recently used first out."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,7 +84,15 @@ class ClearanceField:
         return float(self.geometry.distance(geom))
 
 
-@lru_cache(maxsize=_FIELD_CACHE_SIZE)
+def _field_nbytes(f: ClearanceField) -> int:
+    # 16 B a coordinate pair, about 4x that with GEOS's own structures
+    return 64 * int(shapely.get_num_coordinates(f.geometry)) + 1024
+
+
+@cachetools.cached(
+    cachetools.LRUCache(maxsize=FIELD_CACHE_BYTES, getsizeof=_field_nbytes),
+    lock=threading.Lock(),
+)
 def clearance_field(wmap: MapLike) -> ClearanceField:
     """The (cached) clearance field of ``wmap``: its obstacles united with the walls.
 

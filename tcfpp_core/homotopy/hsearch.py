@@ -31,6 +31,7 @@ from __future__ import annotations
 import heapq
 import itertools
 import math
+import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import TypeAlias
@@ -38,7 +39,7 @@ from typing import TypeAlias
 import numpy as np
 
 from tcfpp_core._types import HSignature, Point, Polyline
-from tcfpp_core.exceptions import NoPath
+from tcfpp_core.exceptions import NoPath, TooComplex
 from tcfpp_core.homotopy.signature import concat_words, invert, segment_words
 from tcfpp_core.homotopy.visibility import (
     DEFAULT_QUAD_SEGS,
@@ -52,6 +53,7 @@ from tcfpp_core.problem import WorldMap
 __all__ = [
     "DEFAULT_MAX_EXPANSIONS",
     "DEFAULT_MAX_EXTRA",
+    "STATE_BYTES",
     "Adjacency",
     "ClassEnumerator",
     "ClassPath",
@@ -66,6 +68,16 @@ DEFAULT_MAX_EXPANSIONS = 100_000
 
 DEFAULT_MAX_EXTRA = 8
 """Letters a partial word may exceed the target by in :func:`h_augmented_shortest_path`."""
+
+STATE_BYTES = 360
+"""Estimated bytes [B] held by one pushed search state beyond its word (a heap entry of
+seven fields, its floats, direction and back-pointer tuples, its closed-set key); each
+letter of the state's word adds 8 more. The memory budget counts pushes at this price:
+CPython frees popped entries only when no child points back at them, so the count is a
+close upper bound of what the search holds."""
+
+_DEADLINE_EVERY = 256
+"""Expansions between two looks at the clock (a look costs about as much as one)."""
 
 _TAUT_TOL = 1e-9
 
@@ -112,6 +124,16 @@ class ClassEnumerator(Iterator[ClassPath]):
         bound: longest path of interest [m].
         max_expansions: search budget.
         with_paths: build each class's path (``False``: lengths only, ``path == ()``).
+        max_bytes: memory budget [B] of the search's states (:data:`STATE_BYTES` per
+            pushed state plus 8 per letter of its word); ``None``: unbounded.
+        deadline: ``time.monotonic()`` value past which the search stops; ``None``: none.
+
+    Raises:
+        TooComplex: from ``next()``, when the memory budget or the deadline is hit
+            (``limit`` is ``"max_search_bytes"`` or ``"deadline_s"``). Unlike the
+            expansion budget, which ends the enumeration (``budget_exhausted``), these
+            abort the whole computation: an answer past them would come too late or not
+            at all.
 
     Attributes:
         expansions: states expanded so far.
@@ -129,6 +151,8 @@ class ClassEnumerator(Iterator[ClassPath]):
         bound: float = math.inf,
         max_expansions: int = DEFAULT_MAX_EXPANSIONS,
         with_paths: bool = True,
+        max_bytes: int | None = None,
+        deadline: float | None = None,
     ) -> None:
         ts = graph.terminal(start)
         if ts is None:
@@ -146,6 +170,9 @@ class ClassEnumerator(Iterator[ClassPath]):
         self.expansions = 0
         self.budget_exhausted = False
         self.with_paths = with_paths
+        self.max_bytes = math.inf if max_bytes is None else int(max_bytes)
+        self.deadline = math.inf if deadline is None else float(deadline)
+        self.state_bytes = 0
         self._legs = math.dist(ts.point, ts.entry) + math.dist(tg.entry, tg.point)
         self._start = ts
         self._goal = tg
@@ -225,11 +252,27 @@ class ClassEnumerator(Iterator[ClassPath]):
         t_node = self._t
         push, pop = heapq.heappush, heapq.heappop
         tol = _TAUT_TOL
+        max_bytes = self.max_bytes
+        deadline = self.deadline
+        mem = self.state_bytes
         while heap:
             if self.expansions >= self.max_expansions:
                 self.budget_exhausted = True
                 heap.clear()
                 break
+            if mem > max_bytes:
+                self._abort()
+                raise TooComplex(
+                    f"the search would hold more than {max_bytes} bytes of states "
+                    f"(after {self.expansions} expansions)",
+                    limit="max_search_bytes",
+                )
+            if self.expansions % _DEADLINE_EVERY == 0 and time.monotonic() > deadline:
+                self._abort()
+                raise TooComplex(
+                    f"the planning deadline passed (after {self.expansions} expansions)",
+                    limit="deadline_s",
+                )
             _f, g, _, node, h, din, parent = pop(heap)
             key = (node, h)
             if key in closed:
@@ -261,7 +304,9 @@ class ClassEnumerator(Iterator[ClassPath]):
                 if (v, h2) in closed:
                     continue
                 self._counter += 1
+                mem += STATE_BYTES + 8 * len(h2)
                 push(heap, (f2, g2, self._counter, v, h2, (dx, dy), record))
+            self.state_bytes = mem
             if node == t_node:
                 length = g + self._legs
                 if not self.with_paths:
@@ -274,6 +319,11 @@ class ClassEnumerator(Iterator[ClassPath]):
                 return ClassPath(concat_words(h, self._tail), tuple(pts), length)
         raise StopIteration
 
+    def _abort(self) -> None:
+        """Free the states at once (the caller may hold the enumerator a while longer)."""
+        self._heap.clear()
+        self._closed.clear()
+
 
 def enumerate_classes(
     wmap: WorldMap,
@@ -284,6 +334,8 @@ def enumerate_classes(
     bound: float = math.inf,
     quad_segs: int = DEFAULT_QUAD_SEGS,
     max_expansions: int = DEFAULT_MAX_EXPANSIONS,
+    max_bytes: int | None = None,
+    deadline: float | None = None,
 ) -> ClassEnumerator:
     """Homotopy classes of start→goal paths of a disc, each with its shortest path.
 
@@ -301,12 +353,22 @@ def enumerate_classes(
         bound: longest path of interest [m].
         quad_segs: disc approximation (``q`` edges per quarter circle).
         max_expansions: search budget; see :attr:`ClassEnumerator.budget_exhausted`.
+        max_bytes: memory budget [B]; see :class:`ClassEnumerator`.
+        deadline: ``time.monotonic()`` deadline; see :class:`ClassEnumerator`.
 
     Raises:
         NoPath: start or goal is blocked, or they are not connected.
     """
     graph = visibility_graph(wmap, radius, quad_segs)
-    return ClassEnumerator(graph, start, goal, bound=bound, max_expansions=max_expansions)
+    return ClassEnumerator(
+        graph,
+        start,
+        goal,
+        bound=bound,
+        max_expansions=max_expansions,
+        max_bytes=max_bytes,
+        deadline=deadline,
+    )
 
 
 def shortest_path_in_class(
@@ -319,6 +381,8 @@ def shortest_path_in_class(
     bound: float = math.inf,
     quad_segs: int = DEFAULT_QUAD_SEGS,
     max_expansions: int = DEFAULT_MAX_EXPANSIONS,
+    max_bytes: int | None = None,
+    deadline: float | None = None,
 ) -> Polyline:
     """The shortest start→goal path of a disc of ``radius`` [m] in class ``h_signature``.
 
@@ -336,6 +400,8 @@ def shortest_path_in_class(
         bound=bound,
         quad_segs=quad_segs,
         max_expansions=max_expansions,
+        max_bytes=max_bytes,
+        deadline=deadline,
     )
     for cp in it:
         if cp.h_signature == target:

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -93,6 +94,12 @@ class HomotopyParams:
         report_expansions: budget of the search that reports the exact required cable
             length of infeasible candidates (longer than the cable); reporting only,
             feasibility never depends on it.
+        max_search_bytes: memory budget of each enumeration [B] (default method), or
+            ``None``; past it :class:`~tcfpp_core.exceptions.TooComplex` is raised
+            (``limit="max_search_bytes"``).
+        deadline_s: wall-clock budget of the whole computation [s] (default method),
+            checked inside the enumerations, or ``None``; past it ``TooComplex``
+            (``limit="deadline_s"``).
     """
 
     method: str = "default"
@@ -103,6 +110,8 @@ class HomotopyParams:
     max_expansions: int = DEFAULT_MAX_EXPANSIONS
     max_candidates: int = 500
     report_expansions: int = 2_000
+    max_search_bytes: int | None = None
+    deadline_s: float | None = None
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -123,6 +132,12 @@ class HomotopyParams:
         m = self.bound_margin
         if not isinstance(m, int | float) or not math.isfinite(m) or m < 0:
             raise InvalidOption("must be a non-negative finite number [m]", "bound_margin")
+        b = self.max_search_bytes
+        if b is not None and (isinstance(b, bool) or not isinstance(b, int) or b < 1):
+            raise InvalidOption("must be a positive integer [B] or None", "max_search_bytes")
+        d = self.deadline_s
+        if d is not None and (not isinstance(d, int | float) or not math.isfinite(d) or d <= 0):
+            raise InvalidOption("must be a positive finite number [s] or None", "deadline_s")
 
 
 @dataclass(frozen=True)
@@ -293,11 +308,18 @@ class _CableOracle:
         report_bound: float,
         budget: int,
         report_budget: int,
+        limits: dict[str, Any],
     ) -> None:
         self.length = length
         self.feasibility = _CableLengths(
             ClassEnumerator(
-                graph, base, goal, bound=length, max_expansions=budget, with_paths=False
+                graph,
+                base,
+                goal,
+                bound=length,
+                max_expansions=budget,
+                with_paths=False,
+                **limits,
             )
         )
         self._report = _CableLengths(
@@ -308,6 +330,7 @@ class _CableOracle:
                 bound=report_bound,
                 max_expansions=report_budget,
                 with_paths=False,
+                **limits,
             )
         )
 
@@ -371,6 +394,8 @@ def _result(
 
 
 def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
+    deadline = None if params.deadline_s is None else time.monotonic() + params.deadline_s
+    limits: dict[str, Any] = {"max_bytes": params.max_search_bytes, "deadline": deadline}
     wmap = problem.map
     start, goal, base = problem.start.xy, problem.goal.xy, problem.cable.base
     radius = problem.robot.radius
@@ -381,7 +406,9 @@ def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
     cable_graph = visibility_graph(wmap, 0.0, params.quad_segs)
     taut_known: float | None
     try:
-        taut_path = shortest_path_in_class(wmap, 0.0, base, start, h_c, max_expansions=budget)
+        taut_path = shortest_path_in_class(
+            wmap, 0.0, base, start, h_c, max_expansions=budget, **limits
+        )
         taut = path_length(taut_path)
         taut_known = taut
     except NoPath:
@@ -392,7 +419,9 @@ def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
         taut_known = None
     length = problem.cable.length
     bound = taut + length + params.bound_margin
-    robot_it = ClassEnumerator(robot_graph, start, goal, bound=bound, max_expansions=budget)
+    robot_it = ClassEnumerator(
+        robot_graph, start, goal, bound=bound, max_expansions=budget, **limits
+    )
     oracle = _CableOracle(
         cable_graph,
         base,
@@ -401,6 +430,7 @@ def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
         report_bound=taut + bound + 1e-6,
         budget=budget,
         report_budget=params.report_expansions,
+        limits=limits,
     )
 
     def candidate(cp: ClassPath) -> Candidate:
@@ -423,7 +453,9 @@ def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
     complete = complete and not oracle.feasibility.budget_exhausted
     if not cands and complete:
         # Nothing within the bound: still report the shortest class, for the operator.
-        first = next(ClassEnumerator(robot_graph, start, goal, max_expansions=budget), None)
+        first = next(
+            ClassEnumerator(robot_graph, start, goal, max_expansions=budget, **limits), None
+        )
         if first is not None:
             cands.append(candidate(first))
     result = _result(problem, "default", h_c, taut_known, cands, complete, bound)
@@ -432,7 +464,13 @@ def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
     # Certificate: every feasible class has a thin start->goal path shorter than
     # taut + L (the taut current cable reversed, then the taut cable to the goal).
     thin = ClassEnumerator(
-        cable_graph, start, goal, bound=taut + length, max_expansions=budget, with_paths=False
+        cable_graph,
+        start,
+        goal,
+        bound=taut + length,
+        max_expansions=budget,
+        with_paths=False,
+        **limits,
     )
     thin_only: list[HSignature] = []
     for cp in thin:
@@ -447,7 +485,11 @@ def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
     # robot path of one of them (a smaller budget: they may not be realisable at all).
     targets = set(thin_only)
     late = ClassEnumerator(
-        robot_graph, start, goal, max_expansions=max(1, budget // _LATE_BUDGET_DIVISOR)
+        robot_graph,
+        start,
+        goal,
+        max_expansions=max(1, budget // _LATE_BUDGET_DIVISOR),
+        **limits,
     )
     for cp in late:
         if cp.h_signature in targets:
@@ -497,6 +539,7 @@ def compute_reference_path(
 
     Raises:
         NoPath: start and goal are not connected at all.
+        TooComplex: ``params.max_search_bytes`` or ``params.deadline_s`` was hit.
     """
     params = params or HomotopyParams()
     if params.method == "yen":

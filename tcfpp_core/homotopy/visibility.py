@@ -23,15 +23,18 @@ carries its h-signature word (:func:`~tcfpp_core.homotopy.signature.segment_word
 a search over (vertex, signature) states never recomputes crossings.
 
 Graphs are cached per (map, radius, q): the operator console queries one map repeatedly.
+The cache is bounded by an estimate of the graphs' bytes (:data:`GRAPH_CACHE_BYTES`), not by
+their number: one map of hundreds of obstacles weighs as much as a hundred small ones.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
 import threading
 from dataclasses import dataclass, field
-from functools import lru_cache
 
+import cachetools
 import numpy as np
 import shapely
 from shapely.geometry import MultiPolygon
@@ -45,11 +48,15 @@ from tcfpp_core.problem import WorldMap
 
 __all__ = [
     "DEFAULT_QUAD_SEGS",
+    "GRAPH_CACHE_BYTES",
+    "MIN_RADIUS",
     "Edge",
     "Terminal",
     "VisibilityGraph",
     "circumradius",
     "clear_graph_cache",
+    "graph_cache_nbytes",
+    "graph_nbytes",
     "inflate_obstacle",
     "visibility_graph",
 ]
@@ -61,7 +68,18 @@ _EPS = 1e-9
 """Geometric tolerance [m]: the free space is grown by this much for visibility tests,
 so segments lying along an obstacle edge or through collinear vertices count as free."""
 
-_GRAPH_CACHE_SIZE = 64
+MIN_RADIUS = 1e-6
+"""Discs smaller than this [m] are treated as points (``r = 0``): growing obstacles by a
+radius far below the geometric tolerance ``_EPS`` only adds near-coincident vertices
+whose turns drown in rounding, and a radius of 1e-12 m must plan like one of 1e-9 m."""
+
+GRAPH_CACHE_BYTES = 256 * 1024 * 1024
+"""Most bytes [B] of graphs kept in the per-process cache (estimated: arrays, edges with
+their words, free-space coordinates); the least recently used graph goes first, and a
+graph larger than the whole cache is built but not kept."""
+
+_EDGE_BYTES = 232
+"""Estimated bytes [B] of one adjacency entry beyond its word (tuple, floats, int)."""
 
 Edge = tuple[int, float, HSignature, float, float]
 """An adjacency entry: neighbour, length [m], h-signature word, unit direction (dx, dy)."""
@@ -280,7 +298,22 @@ def _reflex_vertices(
     )
 
 
-@lru_cache(maxsize=_GRAPH_CACHE_SIZE)
+def graph_nbytes(g: VisibilityGraph) -> int:
+    """Estimated memory [B] held by a graph (what the cache counts it at)."""
+    arrays = g.vertices.nbytes + g.prev_pts.nbytes + g.next_pts.nbytes + g.component.nbytes
+    edges = sum(_EDGE_BYTES + 8 * len(e[2]) for adj in g.adjacency for e in adj)
+    # free space and its grown copy for the visibility tests: 16 B a coordinate pair plus
+    # GEOS overhead and the prepared index, about 4x that
+    coords = 2 * 64 * int(shapely.get_num_coordinates(g.free))
+    return int(arrays + edges + coords + 160 * g.n_vertices + 4096)
+
+
+_graph_cache: cachetools.LRUCache[tuple[object, ...], VisibilityGraph] = cachetools.LRUCache(
+    maxsize=GRAPH_CACHE_BYTES, getsizeof=graph_nbytes
+)
+_graph_cache_lock = threading.Lock()
+
+
 def _build(wmap: WorldMap, radius: float, quad_segs: int) -> VisibilityGraph:
     r = radius
     box = shapely.box(r, r, wmap.width - r, wmap.height - r)
@@ -350,9 +383,27 @@ def visibility_graph(
         radius: disc radius [m]; 0 for the raw obstacles (a thin cable).
         quad_segs: disc approximation, ``q`` edges per quarter circle (``q >= 1``).
     """
-    return _build(wmap, float(radius), int(quad_segs))
+    r = float(radius)
+    key = (wmap, 0.0 if r < MIN_RADIUS else r, int(quad_segs))
+    with _graph_cache_lock:
+        g = _graph_cache.get(key)
+    if g is not None:
+        return g
+    # Built outside the lock: two threads asking for one new graph may both build it
+    # (same result), but a slow build never blocks the look-ups of other maps.
+    g = _build(*key)  # type: ignore[arg-type]
+    with _graph_cache_lock, contextlib.suppress(ValueError):  # ValueError: larger than all
+        _graph_cache[key] = g
+    return g
+
+
+def graph_cache_nbytes() -> int:
+    """Estimated bytes [B] held by the graph cache now."""
+    with _graph_cache_lock:
+        return int(_graph_cache.currsize)
 
 
 def clear_graph_cache() -> None:
     """Drop every cached graph (for cold-start benchmarks)."""
-    _build.cache_clear()
+    with _graph_cache_lock:
+        _graph_cache.clear()
