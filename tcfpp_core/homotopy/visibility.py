@@ -78,6 +78,9 @@ GRAPH_CACHE_BYTES = 256 * 1024 * 1024
 their words, free-space coordinates); the least recently used graph goes first, and a
 graph larger than the whole cache is built but not kept."""
 
+_TERMINAL_CACHE_SIZE = 64
+"""Query points whose terminals a graph keeps (then it starts afresh)."""
+
 _EDGE_BYTES = 232
 """Estimated bytes [B] of one adjacency entry beyond its word (tuple, floats, int)."""
 
@@ -175,6 +178,9 @@ class VisibilityGraph:
     # prepared geometry's index lazily on its first queries, and concurrent queries on one
     # prepared geometry crash the process, so every query on ``_test_region`` holds this.
     _geos_lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+    # Terminals of recent query points: one reference path joins start, goal and base to
+    # each graph several times (one per enumeration), and the console repeats queries.
+    _terminals: dict[Point, Terminal | None] = field(default_factory=dict, repr=False)
 
     @property
     def n_vertices(self) -> int:
@@ -218,6 +224,18 @@ class VisibilityGraph:
 
     def terminal(self, p: Point) -> Terminal | None:
         """Join ``p`` to the graph, or ``None`` if ``p`` is not in the free space."""
+        key = (float(p[0]), float(p[1]))
+        try:
+            return self._terminals[key]
+        except KeyError:
+            pass
+        term = self._terminal(key)
+        if len(self._terminals) >= _TERMINAL_CACHE_SIZE:
+            self._terminals.clear()
+        self._terminals[key] = term
+        return term
+
+    def _terminal(self, p: Point) -> Terminal | None:
         loc = self.locate(p)
         if loc is None:
             return None
