@@ -60,6 +60,21 @@ class _JobsCollector(Collector):
         yield depth
 
 
+class _ComputeCollector(Collector):
+    """Planning tasks running or queued per lane, read at scrape time."""
+
+    def __init__(self, compute: ComputePool) -> None:
+        self.compute = compute
+
+    def collect(self) -> Iterator[GaugeMetricFamily]:
+        g = GaugeMetricFamily(
+            "tcfpp_compute_in_flight", "Planning tasks running or queued, by lane", labels=["lane"]
+        )
+        for lane in ("light", "heavy"):
+            g.add_metric([lane], self.compute.in_flight(lane))
+        yield g
+
+
 def create_app(settings: ApiSettings | None = None) -> FastAPI:
     """Build the API for ``settings`` (default: from the ``TCFPP_*`` environment)."""
     settings = settings or ApiSettings()
@@ -111,6 +126,7 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
         registry=registry,
     )
     registry.register(_JobsCollector(ctx, dispatcher))
+    registry.register(_ComputeCollector(compute))
     app.state.registry = registry
 
     install_error_handlers(app)

@@ -84,7 +84,7 @@ class ApiSettings(ServiceSettings):
         default=8, ge=0, description="Heavy tasks accepted beyond the running ones; then 503."
     )
     heavy_nice: int = Field(
-        default=10,
+        default=19,
         ge=0,
         le=19,
         description="Scheduling niceness of the heavy lane's processes (light ones go first).",

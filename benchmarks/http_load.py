@@ -1,8 +1,9 @@
-"""HTTP load on ``POST /v1/reference-paths`` over the bundled maps: throughput, p50, p99.
+"""HTTP load on ``POST /v1/reference-paths`` (``dots-1`` by default): throughput, p50, p99.
 
-Starts the API (uvicorn, ``--workers`` processes) unless ``--url`` is given, then drives it
-from a *separate process* (an asyncio + httpx load generator, so the client does not share
-the server's interpreter) in two phases:
+Starts the default ``tcfpp serve`` (API only, on the Redis of ``TCFPP_REDIS_URL``,
+default ``redis://127.0.0.1:6379/0``; ``--workers`` uvicorn processes if given) unless
+``--url`` is given, then drives it from *separate processes* (an asyncio + httpx load
+generator, so the client does not share the server's interpreter) in these phases:
 
 1. closed loop: ``--concurrency`` clients (default 20), each sending its next request as
    soon as the previous answer arrives; this measures the throughput the server sustains.
@@ -13,9 +14,16 @@ the server's interpreter) in two phases:
    20 connections from a load generator written in C, which takes far less of the two
    cores from the server than the Python client does.
 
+With ``--isolation`` the phases are instead: the open-loop light load alone, then the same
+load while ``--heavy-clients`` clients (default 4) each send one heavy request after
+another (200 squares on a 64 x 34 m map, a new map each time, so no cache helps; a
+rejected one waits its ``Retry-After``, at most 1 s); it prints the light requests' p50
+and p99 in both and their ratio, and what the heavy requests got.
+
 Usage::
 
     .venv/bin/python benchmarks/http_load.py [--workers 2] [--duration 20] [--rate 50]
+    .venv/bin/python benchmarks/http_load.py --isolation [--rate 100] [--duration 20]
 """
 
 from __future__ import annotations
@@ -37,10 +45,52 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _bodies() -> list[bytes]:
+def _bodies(name: str) -> list[bytes]:
     from tcfpp_core.maps import list_maps, load_map_dict
 
-    return [json.dumps(load_map_dict(m.name)).encode() for m in list_maps()]
+    names = [m.name for m in list_maps()] if name == "all" else [name]
+    return [json.dumps(load_map_dict(n)).encode() for n in names]
+
+
+async def _heavy(url: str, clients: int, duration: float) -> dict[str, Any]:
+    import httpx
+
+    sys.path.insert(0, str(ROOT))
+    from tools.attacks import many_squares
+
+    statuses: dict[str, int] = {}
+    lat: list[float] = []
+    t_end = time.perf_counter() + duration
+    async with httpx.AsyncClient(base_url=url, timeout=120.0) as client:
+
+        async def one(i: int) -> None:
+            seed = 1000 + i
+            while time.perf_counter() < t_end:
+                body = json.dumps(many_squares(200, seed=seed)).encode()
+                seed += clients
+                t0 = time.perf_counter()
+                try:
+                    r = await client.post(
+                        "/v1/reference-paths",
+                        content=body,
+                        headers={"content-type": "application/json"},
+                    )
+                except httpx.HTTPError as exc:
+                    statuses[type(exc).__name__] = statuses.get(type(exc).__name__, 0) + 1
+                    continue
+                statuses[str(r.status_code)] = statuses.get(str(r.status_code), 0) + 1
+                if r.status_code in (429, 503):
+                    await asyncio.sleep(min(1.0, float(r.headers.get("retry-after", 1))))
+                else:
+                    lat.append(time.perf_counter() - t0)
+
+        await asyncio.gather(*(one(i) for i in range(clients)))
+    return {"statuses": statuses, "p50_s": _pct(lat, 0.5), "answered": len(lat)}
+
+
+def _heavy_process(args: tuple[Any, ...], out: Any) -> None:
+    url, clients, duration = args
+    out.put(asyncio.run(_heavy(url, clients, duration)))
 
 
 def _pct(xs: list[float], q: float) -> float:
@@ -175,17 +225,17 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def _start_server(workers: int) -> tuple[subprocess.Popen[bytes], str]:
+def _start_server(workers: int | None) -> tuple[subprocess.Popen[bytes], str]:
     import httpx
 
     port = _free_port()
     env = dict(os.environ)
     # Reference paths never touch Redis; the app still needs a URL (it connects lazily).
     env.setdefault("TCFPP_REDIS_URL", "redis://127.0.0.1:6379/0")
+    extra = ["--workers", str(workers)] if workers else []
     proc = subprocess.Popen(
-        [sys.executable, "-m", "uvicorn", "--factory", "api.app:create_app",
-         "--host", "127.0.0.1", "--port", str(port), "--workers", str(workers),
-         "--no-access-log", "--log-level", "warning"],
+        [sys.executable, "-m", "cli.main", "serve", "--host", "127.0.0.1",
+         "--port", str(port), *extra],
         cwd=ROOT, env=env,
     )  # fmt: skip
     url = f"http://127.0.0.1:{port}"
@@ -200,23 +250,66 @@ def _start_server(workers: int) -> tuple[subprocess.Popen[bytes], str]:
     raise SystemExit("the API did not start")
 
 
+def _line(name: str, r: dict[str, Any]) -> str:
+    return (
+        f"{name:>32}: {r['requests']:6d} requests in {r['wall_s']:5.1f} s = "
+        f"{r['throughput_rps']:6.1f} req/s; p50 {r['p50_ms']:6.1f} ms, "
+        f"p90 {r['p90_ms']:6.1f} ms, p99 {r['p99_ms']:6.1f} ms; errors {r['errors'] or 0}"
+    )
+
+
+def _isolation(url: str, bodies: list[bytes], args: argparse.Namespace) -> dict[str, Any]:
+    alone = _run_phase(url, bodies, args.concurrency, args.duration, args.rate)
+    ctx = mp.get_context("spawn")
+    q = ctx.Queue()
+    heavy = ctx.Process(
+        target=_heavy_process, args=((url, args.heavy_clients, args.duration + 4.0), q)
+    )
+    heavy.start()
+    time.sleep(4.0)  # the heavy lane is busy before the light load starts
+    loaded = _run_phase(url, bodies, args.concurrency, args.duration, args.rate)
+    heavy_res: dict[str, Any] = q.get(timeout=args.duration + 300)
+    heavy.join(30)
+    print(_line(f"light alone at {args.rate:g} req/s", alone))
+    print(_line("light + heavy stream", loaded))
+    print(
+        f"{'heavy stream':>32}: {args.heavy_clients} clients, answers by status "
+        f"{heavy_res['statuses']}, p50 of the answered {heavy_res['p50_s']:.1f} s"
+    )
+    r50 = loaded["p50_ms"] / alone["p50_ms"]
+    r99 = loaded["p99_ms"] / alone["p99_ms"]
+    print(f"{'ratio (with heavy / alone)':>32}: p50 {r50:.2f}x, p99 {r99:.2f}x")
+    return {"alone": alone, "with_heavy": loaded, "heavy": heavy_res, "p50_ratio": r50,
+            "p99_ratio": r99}  # fmt: skip
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--url", help="an API already running (default: start one)")
-    ap.add_argument("--workers", type=int, default=2, help="uvicorn workers (default 2)")
+    ap.add_argument(
+        "--workers", type=int, default=None, help="uvicorn workers (default: tcfpp serve's)"
+    )
+    ap.add_argument("--map", default="dots-1", help="bundled map to send, or 'all' (cycled)")
     ap.add_argument("--concurrency", type=int, default=20)
     ap.add_argument("--duration", type=float, default=20.0, help="seconds per phase")
     ap.add_argument("--warmup", type=float, default=3.0, help="seconds of warm-up")
     ap.add_argument("--rate", type=float, default=50.0, help="open-loop total rate [req/s]")
+    ap.add_argument("--isolation", action="store_true", help="light alone vs + heavy stream")
+    ap.add_argument("--heavy-clients", type=int, default=4)
     args = ap.parse_args()
 
-    bodies = _bodies()
+    bodies = _bodies(args.map)
     proc = None
     url = args.url
     if url is None:
         proc, url = _start_server(args.workers)
+    print(f"POST /v1/reference-paths, map {args.map}, {args.concurrency} concurrent clients, "
+          f"uvicorn workers {args.workers or 'default'}, {os.cpu_count()} CPUs")  # fmt: skip
     try:
         _run_phase(url, bodies, args.concurrency, args.warmup, None)
+        if args.isolation:
+            print(json.dumps(_isolation(url, bodies, args), indent=2))
+            return 0
         closed = _run_phase(url, bodies, args.concurrency, args.duration, None)
         opened = _run_phase(url, bodies, args.concurrency, args.duration, args.rate)
         wrk = (
@@ -226,20 +319,13 @@ def main() -> int:
         if proc is not None:
             proc.terminate()
             proc.wait(20)
-    print(f"POST /v1/reference-paths, {len(bodies)} bundled maps, "
-          f"{args.concurrency} concurrent clients, {args.workers} uvicorn workers, "
-          f"{os.cpu_count()} CPUs")  # fmt: skip
     phases = [("closed loop", closed), (f"open loop at {args.rate:g} req/s", opened)]
     if wrk is not None:
         phases.append(("closed loop, wrk", wrk))
     else:
         print("wrk is not installed (apt-get install wrk): its phase was skipped")
     for name, r in phases:
-        print(
-            f"{name:>24}: {r['requests']:6d} requests in {r['wall_s']:5.1f} s = "
-            f"{r['throughput_rps']:6.1f} req/s; p50 {r['p50_ms']:6.1f} ms, "
-            f"p90 {r['p90_ms']:6.1f} ms, p99 {r['p99_ms']:6.1f} ms; errors {r['errors'] or 0}"
-        )
+        print(_line(name, r))
     print(json.dumps({"closed_loop": closed, "open_loop": opened, "wrk": wrk}, indent=2))
     return 0
 
