@@ -1,13 +1,17 @@
 # TCFPP service: Redis (stores + broker), the API and training workers.
 #   docker compose up --build                  # one worker
 #   docker compose up --build --scale worker=4 # four workers (each trains one job at a time)
-# Set TCFPP_API_KEYS (comma-separated) in the environment or an .env file to require
-# `Authorization: Bearer <key>`; without it the API has one anonymous tenant.
+# Set TCFPP_API_KEYS (comma-separated, or a JSON list) in the environment or an .env file
+# to require `Authorization: Bearer <key>`; without it the API has one anonymous tenant.
+# The API is published on the host's loopback only (TCFPP_PUBLISH_ADDR, default
+# 127.0.0.1); to publish it on every interface set TCFPP_PUBLISH_ADDR=0.0.0.0, which the
+# API refuses without TCFPP_API_KEYS (its container exits with the reason).
 
 x-tcfpp-env: &tcfpp-env
   TCFPP_REDIS_URL: redis://redis:6379/0
   TCFPP_KEY_PREFIX: "tcfpp:"
   TCFPP_API_KEYS: ${TCFPP_API_KEYS:-}
+  TCFPP_PUBLIC_ADDR: ${TCFPP_PUBLISH_ADDR:-127.0.0.1}
   TCFPP_MAX_TIMESTEPS: ${TCFPP_MAX_TIMESTEPS:-1000000}
 
 services:
@@ -39,7 +43,7 @@ services:
     environment:
       <<: *tcfpp-env
     ports:
-      - "8000:8000"
+      - "${TCFPP_PUBLISH_ADDR:-127.0.0.1}:8000:8000"
     depends_on:
       redis:
         condition: service_healthy

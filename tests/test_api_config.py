@@ -79,3 +79,74 @@ def test_compose_file_has_persistent_redis_api_and_scalable_worker() -> None:
     for name in ("api", "worker"):
         env = services[name]["environment"]
         assert env["TCFPP_REDIS_URL"] == "redis://redis:6379/0"
+
+
+def test_api_keys_may_be_a_json_list(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("TCFPP_API_KEYS", '["alpha-key", "beta-key"]')
+    s = ApiSettings()
+    assert [k.get_secret_value() for k in s.api_keys] == ["alpha-key", "beta-key"]
+
+
+@pytest.mark.parametrize(
+    "value",
+    ['["alpha-key","beta-key"', 'alpha,"beta"', "alpha,be'ta", '["a", 3]', "a]b"],
+)
+def test_api_keys_with_brackets_or_quotes_are_refused(
+    monkeypatch: pytest.MonkeyPatch, value: str
+) -> None:
+    from pydantic import ValidationError
+
+    monkeypatch.setenv("TCFPP_API_KEYS", value)
+    with pytest.raises(ValidationError, match="TCFPP_API_KEYS"):
+        ApiSettings()
+
+
+def test_serve_refuses_bad_keys_with_one_line_and_exit_2() -> None:
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if not k.startswith("TCFPP_")}
+    for keys, extra in (('alpha,"beta"', []), ("", ["--host", "0.0.0.0"])):
+        r = subprocess.run(
+            [sys.executable, "-m", "cli.main", "serve", *extra],
+            cwd=ROOT,
+            env={**env, "TCFPP_API_KEYS": keys, "TCFPP_REDIS_URL": "redis://127.0.0.1:1/0"},
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+        assert r.returncode == 2, r.stderr
+        lines = r.stderr.strip().splitlines()
+        assert len(lines) == 1 and "TCFPP_API_KEYS" in lines[0], r.stderr
+
+
+@pytest.mark.parametrize(
+    ("host", "public", "keys", "refused"),
+    [
+        ("127.0.0.1", None, [], False),
+        ("0.0.0.0", None, [], True),
+        ("0.0.0.0", "127.0.0.1", [], False),  # compose: bound inside, published on loopback
+        ("0.0.0.0", "0.0.0.0", [], True),
+        ("0.0.0.0", "0.0.0.0", ["k"], False),
+        ("::", None, [], True),
+        ("localhost", None, [], False),
+    ],
+)
+def test_publishing_beyond_loopback_needs_keys(
+    host: str, public: str | None, keys: list[str], refused: bool
+) -> None:
+    s = ApiSettings(host=host, public_addr=public, api_keys=keys, redis_url="redis://x:1/0")
+    assert (s.exposure_problem() is not None) == refused
+
+
+def test_compose_publishes_on_loopback_unless_told_and_tells_the_api() -> None:
+    yaml = pytest.importorskip("yaml")
+    spec = yaml.safe_load((ROOT / "docker-compose.yml").read_text())
+    api = spec["services"]["api"]
+    assert api["ports"] == ["${TCFPP_PUBLISH_ADDR:-127.0.0.1}:8000:8000"]
+    assert api["environment"]["TCFPP_PUBLIC_ADDR"] == "${TCFPP_PUBLISH_ADDR:-127.0.0.1}"
+    # what the API then sees: the defaults start, 0.0.0.0 without keys does not
+    for addr, refused in (("127.0.0.1", False), ("0.0.0.0", True)):
+        s = ApiSettings(host="0.0.0.0", public_addr=addr, api_keys=[], redis_url="redis://x:1/0")
+        assert (s.exposure_problem() is not None) == refused
