@@ -195,7 +195,8 @@ class ComputePool:
                 return waiter.result()
             except concurrent.futures.TimeoutError:
                 raise TooComplex(
-                    f"the computation was stopped after {self.task_timeout_s:g} s",
+                    f"the computation was stopped after {self.task_timeout_s:g} s "
+                    "(limit task_timeout_s)",
                     limit="task_timeout_s",
                 ) from None
             except concurrent.futures.CancelledError:

@@ -264,13 +264,14 @@ class ClassEnumerator(Iterator[ClassPath]):
                 self._abort()
                 raise TooComplex(
                     f"the search would hold more than {max_bytes} bytes of states "
-                    f"(after {self.expansions} expansions)",
+                    f"(after {self.expansions} expansions; limit max_search_bytes)",
                     limit="max_search_bytes",
                 )
             if self.expansions % _DEADLINE_EVERY == 0 and time.monotonic() > deadline:
                 self._abort()
                 raise TooComplex(
-                    f"the planning deadline passed (after {self.expansions} expansions)",
+                    f"the planning deadline passed (after {self.expansions} expansions "
+                    "of this enumeration; limit deadline_s)",
                     limit="deadline_s",
                 )
             _f, g, _, node, h, din, parent = pop(heap)
