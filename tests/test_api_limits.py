@@ -68,7 +68,9 @@ def test_total_vertices_over_the_limit(client: TestClient) -> None:
 
 
 def test_cable_nodes_over_the_limit(client: TestClient) -> None:
-    _limit(client.post("/v1/reference-paths", json=wound_cable(30)), "max_cable_nodes", "cable.nodes")
+    _limit(
+        client.post("/v1/reference-paths", json=wound_cable(30)), "max_cable_nodes", "cable.nodes"
+    )
 
 
 def test_map_extent_against_resolution(client: TestClient) -> None:
