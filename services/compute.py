@@ -109,7 +109,6 @@ class ComputePool:
             "heavy": _LaneState("heavy", heavy),
         }
         self._lock = threading.Lock()
-        self._closed = False
 
     def _pool(self, lane: _LaneState) -> Any:
         if lane.pool is None:
@@ -128,8 +127,6 @@ class ComputePool:
 
     def _admit(self, lane: _LaneState, tenant: str) -> None:
         with self._lock:
-            if self._closed:
-                raise Unavailable("the server is shutting down")
             if lane.in_flight >= lane.cfg.workers + lane.cfg.queue:
                 raise Overloaded(
                     f"the {lane.name} planning lane is full "
@@ -211,9 +208,9 @@ class ComputePool:
             self._release(state, tenant)
 
     def close(self) -> None:
-        """Stop the worker processes (running tasks are killed)."""
+        """Stop the worker processes (running tasks are killed); a later task starts new
+        ones (an ASGI test client runs the application's shutdown after each use)."""
         with self._lock:
-            self._closed = True
             pools = [s.pool for s in self._lanes.values() if s.pool is not None]
             for s in self._lanes.values():
                 s.pool = None

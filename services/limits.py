@@ -12,7 +12,6 @@ API answers with 422 ``limit-exceeded``. What is left is bounded inside the sear
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -100,10 +99,11 @@ def check_problem(data: dict[str, Any], limits: PlanningLimits, *, where: str = 
         w, h = wmap.get("width"), wmap.get("height")
         if isinstance(w, int | float) and isinstance(h, int | float):
             res = limits.grid_resolution
-            cells = math.ceil(abs(w) / res) * math.ceil(abs(h) / res)
-            if cells > limits.max_grid_cells:
+            # floats: a width near 1e308 is an infinite number of cells, not an error
+            cells = (abs(w) / res) * (abs(h) / res)
+            if not cells <= limits.max_grid_cells:
                 raise LimitExceeded(
-                    f"a {w:g} m x {h:g} m map is {cells} cells at {res:g} m; at most "
+                    f"a {w:g} m x {h:g} m map is {cells:.3g} cells at {res:g} m; at most "
                     f"{limits.max_grid_cells} are accepted (limit max_grid_cells)",
                     f"{pre}map.width",
                     limit="max_grid_cells",
