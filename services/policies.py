@@ -12,11 +12,18 @@ from pathlib import Path
 from typing import Any
 
 from services.context import ServiceContext
-from services.planning import parse_problem
+from services.planning import dumps, parse_problem
 from services.policy_store import PolicyInfo
 from tcfpp_core.exceptions import InfeasibleGoal
 
-__all__ = ["download_policy", "get_policy", "policy_view", "rollout_policy"]
+__all__ = [
+    "download_policy",
+    "get_policy",
+    "policy_view",
+    "replay",
+    "replay_json",
+    "rollout_policy",
+]
 
 
 def policy_view(info: PolicyInfo) -> dict[str, Any]:
@@ -63,14 +70,20 @@ def rollout_policy(
     then equals its training job's plan). With one (say, the same map from another start),
     the reference path and guide are planned for it first.
     """
+    info, data = ctx.policies.data(policy_id, tenant)
+    return replay(info.id, data, problem_data, ctx.settings.max_obstacles)
+
+
+def replay(
+    policy_id: str, data: bytes, problem_data: dict[str, Any] | None, max_obstacles: int
+) -> dict[str, Any]:
+    """:func:`rollout_policy` on a policy's checked zip ``data`` (no store needed: what a
+    planning worker process runs)."""
     from tcfpp_core.learning.pipeline import replay_policy
 
-    info, data = ctx.policies.data(policy_id, tenant)
     problem = None
     if problem_data is not None:
-        problem = parse_problem(
-            problem_data, max_obstacles=ctx.settings.max_obstacles, where="problem"
-        )
+        problem = parse_problem(problem_data, max_obstacles=max_obstacles, where="problem")
     with tempfile.TemporaryDirectory(prefix="tcfpp-rollout-") as tmp:
         path = Path(tmp) / "policy.zip"
         path.write_bytes(data)
@@ -78,4 +91,11 @@ def rollout_policy(
             plan = replay_policy(path, problem)
         except InfeasibleGoal as exc:
             raise InfeasibleGoal(exc.message, "problem.goal") from None
-    return {"policy_id": info.id, **plan.to_dict()}
+    return {"policy_id": policy_id, **plan.to_dict()}
+
+
+def replay_json(
+    policy_id: str, data: bytes, problem_data: dict[str, Any] | None, max_obstacles: int
+) -> bytes:
+    """:func:`replay` as JSON bytes."""
+    return dumps(replay(policy_id, data, problem_data, max_obstacles))

@@ -5,11 +5,13 @@ from __future__ import annotations
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Body, Request, Response
+from fastapi.concurrency import run_in_threadpool
 
-from api.deps import Ctx, Tenant, require_json
+from api.compute import run_json
+from api.deps import Ctx, Settings, Tenant, require_json
 from api.links import with_policy_links
 from api.schemas import PolicyOut, RolloutIn
-from services import policies
+from services import limits, policies
 
 router = APIRouter(prefix="/v1/policies", tags=["policies"])
 
@@ -40,16 +42,31 @@ def download(policy_id: str, ctx: Ctx, tenant: Tenant) -> Response:
     )
 
 
-@router.post("/{policy_id}/rollout", summary="Replay a policy")
-def rollout(
+@router.post("/{policy_id}/rollout", summary="Replay a policy", response_model=dict[str, Any])
+async def rollout(
     policy_id: str,
     request: Request,
     ctx: Ctx,
+    settings: Settings,
     tenant: Tenant,
     body: Annotated[RolloutIn | None, Body()] = None,
-) -> dict[str, Any]:
+) -> Response:
     """Greedy rollout of the stored policy: planned path, reached_goal, tracking metrics."""
     if body is not None:
         require_json(request)
     problem = body.problem.to_core() if body is not None and body.problem else None
-    return policies.rollout_policy(ctx, tenant=tenant, policy_id=policy_id, problem_data=problem)
+    if problem is not None:
+        limits.check_problem(problem, settings.planning_limits(), where="problem")
+    # The store is read here (a Redis call, in the thread pool); the replay, CPU work,
+    # runs in the heavy lane.
+    info, data = await run_in_threadpool(ctx.policies.data, policy_id, tenant)
+    return await run_json(
+        request,
+        tenant,
+        "heavy",
+        policies.replay_json,
+        info.id,
+        data,
+        problem,
+        settings.max_obstacles,
+    )
