@@ -102,6 +102,8 @@ def test_unrealisable_class_falls_back_to_the_reference_path() -> None:
         ({"weight": -1.0}, "guide.weight"),
         ({"resolution": 0.0}, "guide.resolution"),
         ({"margin": True}, "guide.margin"),
+        ({"max_states": 0}, "guide.max_states"),
+        ({"max_states": 2.5}, "guide.max_states"),
     ],
 )
 def test_bad_guide_params_name_the_field(over: dict, field: str) -> None:

@@ -42,6 +42,9 @@ from tcfpp_core.problem import WorldMap
 
 __all__ = ["grid_path_in_class", "shorten_in_class"]
 
+DEFAULT_MAX_STATES = 3_000_000
+"""Default budget of the search, in expanded (vertex, word) states."""
+
 _STEPS = ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1))
 
 
@@ -113,7 +116,7 @@ def grid_path_in_class(
     preferred_margin: float = 0.0,
     preferred_weight: float = 4.0,
     shorten: bool = True,
-    max_states: int = 3_000_000,
+    max_states: int = DEFAULT_MAX_STATES,
 ) -> Polyline:
     """The cheapest start→goal grid path of class ``h_signature`` (see the module doc).
 

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 from tcfpp_core._types import HSignature, Polyline
 from tcfpp_core.exceptions import InvalidOption, NoPath
-from tcfpp_core.homotopy.hgrid import grid_path_in_class
+from tcfpp_core.homotopy.hgrid import DEFAULT_MAX_STATES, grid_path_in_class
 from tcfpp_core.problem import Problem
 
 __all__ = ["GuideParams", "guide_path"]
@@ -35,17 +35,24 @@ class GuideParams:
         margin: preferred clearance beyond the robot radius [m].
         weight: cost weight of falling short of it (``preferred_weight`` of the search).
         resolution: grid spacing of the search [m].
+        max_states: budget of the search in (grid vertex, word) states. Past it the guide
+            falls back to the reference path.
     """
 
     margin: float = 0.5
     weight: float = 4.0
     resolution: float = 0.1
+    max_states: int = DEFAULT_MAX_STATES
 
     def __post_init__(self) -> None:
         for name, lo, hi in (("margin", 0.0, 2.0), ("weight", 0.0, 1e3), ("resolution", 0.01, 1.0)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not lo <= v <= hi:
                 raise InvalidOption(f"must be a number in [{lo:g}, {hi:g}]", f"guide.{name}")
+        if isinstance(self.max_states, bool) or not isinstance(self.max_states, int):
+            raise InvalidOption("must be a positive integer", "guide.max_states")
+        if self.max_states < 1:
+            raise InvalidOption("must be a positive integer", "guide.max_states")
 
 
 DEFAULT_GUIDE = GuideParams()
@@ -60,8 +67,8 @@ def guide_path(
     """The guide of class ``h_signature`` (see the module doc).
 
     Falls back to ``reference_path`` (the shortest path of the class) when the grid search
-    finds no path of the class, e.g. through a gap narrower than one grid cell allows, or
-    when ``params.margin`` is 0.
+    finds no path of the class, e.g. through a gap narrower than one grid cell allows, when
+    it runs past ``params.max_states``, or when ``params.margin`` is 0.
     """
     if params.margin == 0:
         return tuple(reference_path)
@@ -75,6 +82,7 @@ def guide_path(
             resolution=params.resolution,
             preferred_margin=params.margin,
             preferred_weight=params.weight,
+            max_states=params.max_states,
         )
     except NoPath:
         return tuple(reference_path)

@@ -21,13 +21,12 @@ Every bundled map's guide needs under 30,000 states.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from tcfpp_core._types import HSignature, Polyline
 from tcfpp_core.exceptions import NoPath
 from tcfpp_core.geometry.polyline import path_length
-from tcfpp_core.homotopy.hgrid import grid_path_in_class
 from tcfpp_core.homotopy.hsearch import shortest_path_in_class
 from tcfpp_core.homotopy.reference import (
     INFEASIBLE_MESSAGE,
@@ -37,15 +36,18 @@ from tcfpp_core.homotopy.reference import (
     compute_reference_path,
 )
 from tcfpp_core.homotopy.signature import check_signature, concat
-from tcfpp_core.learning.guide import DEFAULT_GUIDE, GuideParams
+from tcfpp_core.learning.guide import DEFAULT_GUIDE, GuideParams, guide_path
 from tcfpp_core.mission.advice import Advice, advise
 from tcfpp_core.mission.state import CableState, state_problem
 from tcfpp_core.problem import Pose, Problem, Robot, WorldMap
 
-__all__ = ["GUIDE_MAX_STATES", "LegPlan", "leg_guide", "plan_leg"]
+__all__ = ["GUIDE_MAX_STATES", "LEG_GUIDE", "LegPlan", "plan_leg"]
 
 GUIDE_MAX_STATES = 50_000
 """Budget of a leg's guide search, in (grid vertex, word) states (a few seconds)."""
+
+LEG_GUIDE = replace(DEFAULT_GUIDE, max_states=GUIDE_MAX_STATES)
+"""The guide's settings for a leg: the training guide's, with the leg's budget."""
 
 
 @dataclass(frozen=True)
@@ -136,29 +138,6 @@ def _in_class(
     )
 
 
-def leg_guide(
-    problem: Problem, h: HSignature, reference_path: Polyline, params: GuideParams = DEFAULT_GUIDE
-) -> Polyline:
-    """The guide of class ``h`` (see the module docstring); the reference path when the
-    budgeted grid search finds none, or when ``params.margin`` is 0."""
-    if params.margin == 0:
-        return tuple(reference_path)
-    try:
-        return grid_path_in_class(
-            problem.map,
-            problem.robot.radius,
-            problem.start.xy,
-            problem.goal.xy,
-            h,
-            resolution=params.resolution,
-            preferred_margin=params.margin,
-            preferred_weight=params.weight,
-            max_states=GUIDE_MAX_STATES,
-        )
-    except NoPath:
-        return tuple(reference_path)
-
-
 def plan_leg(
     state: CableState,
     goal: Pose,
@@ -167,7 +146,7 @@ def plan_leg(
     *,
     params: HomotopyParams | None = None,
     h_signature: Sequence[int] | None = None,
-    guide: GuideParams = DEFAULT_GUIDE,
+    guide: GuideParams = LEG_GUIDE,
 ) -> LegPlan:
     """Plan the leg from ``state`` to ``goal`` (see the module docstring).
 
@@ -186,5 +165,5 @@ def plan_leg(
         result = _in_class(problem, state, requested, params)
     if not result.feasible or result.reference_path is None:
         return LegPlan(goal, result, None, requested, advise(state, goal, wmap, robot, params))
-    drawn = leg_guide(problem, result.h_signature or (), result.reference_path, guide)
+    drawn = guide_path(problem, result.h_signature or (), result.reference_path, guide)
     return LegPlan(goal, result, drawn, requested)
