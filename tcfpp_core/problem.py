@@ -6,7 +6,15 @@ offending one. From then on the core only sees validated, immutable objects.
 
 Conventions (see ``docs/homotopy.md``):
 
-* the world is ``[0, width] x [0, height]`` in metres; its edges are walls;
+* the world is ``[0, width] x [0, height]`` in metres (the *grid frame*); its edges are
+  walls; an optional ``map.boundary`` (a simple polygon) bounds the free space further:
+  everything outside it is wall (an imported occupancy grid's outer wall, see
+  ``docs/real-maps.md``);
+* ``map.frame`` (optional) places the grid frame in the map's own frame (``frame_id``,
+  ``origin: [x, y, yaw]`` as in a map_server YAML): the map geometry (width, height,
+  obstacles, boundary) is in the grid frame, the start, goal, cable base and cable nodes
+  are in the map frame, and every returned path is in the map frame again. Without it both
+  frames coincide;
 * obstacles are axis-aligned rectangles or simple polygons lying inside the world;
   obstacle ``k`` is the ``k``-th entry of ``map.obstacles``, 1-based;
 * the robot is a disc of ``robot.radius`` metres (paper §5.3: 0.5);
@@ -27,17 +35,20 @@ import shapely
 from shapely.geometry import LineString
 from shapely.geometry import Point as ShapelyPoint
 from shapely.geometry import Polygon as ShapelyPolygon
+from shapely.geometry.base import BaseGeometry
 
 from tcfpp_core._types import Point, Polyline
 from tcfpp_core.exceptions import InvalidProblem
 from tcfpp_core.geometry.polyline import path_length
 
 __all__ = [
+    "DEFAULT_CLEARANCE",
     "DEFAULT_ROBOT_RADIUS",
     "ENDPOINT_TOLERANCE",
     "MAX_OBSTACLES",
     "MAX_POLYGON_VERTICES",
     "Cable",
+    "Frame",
     "Obstacle",
     "Polygon",
     "Pose",
@@ -45,6 +56,7 @@ __all__ = [
     "Rectangle",
     "Robot",
     "WorldMap",
+    "map_to_dict",
     "parse_point",
     "problem_from_dict",
     "problem_to_dict",
@@ -53,11 +65,19 @@ __all__ = [
 DEFAULT_ROBOT_RADIUS = 0.5
 """Robot radius r_rbt [m], paper §5.3."""
 
+DEFAULT_CLEARANCE = 0.1
+"""Safety margin [m] beyond the robot radius (``robot.clearance``), in the manner of Nav2's
+inflation layer: the reference path and its guide keep ``radius + clearance`` from every
+obstacle where there is room. Not in the paper (its paths keep exactly the radius)."""
+
 MAX_OBSTACLES = 200
 """Most obstacles a map may hold; larger maps are rejected (field ``map.obstacles``)."""
 
 MAX_POLYGON_VERTICES = 256
 """Most vertices one polygon obstacle may have."""
+
+MAX_BOUNDARY_VERTICES = 4096
+"""Most vertices the free-space boundary (``map.boundary``) may have."""
 
 MAX_CABLE_NODES = 5000
 """Most points a deployed cable (``cable.nodes``) may have."""
@@ -130,13 +150,80 @@ class Polygon:
 Obstacle = Rectangle | Polygon
 
 
+@dataclass(frozen=True, slots=True)
+class Frame:
+    """Where the grid frame lies in the map's own frame (a map_server YAML's ``origin``).
+
+    A point ``p`` of the grid frame is ``(x, y) + R(yaw) p`` in the map frame.
+
+    Attributes:
+        frame_id: name of the map frame (nav_msgs ``header.frame_id``), default ``"map"``.
+        x, y: position of the grid frame's origin (the lower-left corner of the lower-left
+            cell) in the map frame [m].
+        yaw: rotation of the grid frame in the map frame [rad], counter-clockwise.
+    """
+
+    frame_id: str = "map"
+    x: float = 0.0
+    y: float = 0.0
+    yaw: float = 0.0
+
+    @property
+    def is_identity(self) -> bool:
+        """The grid frame is the map frame (no shift, no rotation)."""
+        return self.x == 0.0 and self.y == 0.0 and self.yaw == 0.0
+
+    def to_map(self, p: Point) -> Point:
+        """A grid-frame point in the map frame."""
+        if self.is_identity:
+            return p
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        return (self.x + c * p[0] - s * p[1], self.y + s * p[0] + c * p[1])
+
+    def to_grid(self, p: Point) -> Point:
+        """A map-frame point in the grid frame."""
+        if self.is_identity:
+            return p
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        dx, dy = p[0] - self.x, p[1] - self.y
+        return (c * dx + s * dy, -s * dx + c * dy)
+
+    def heading_to_map(self, theta: float) -> float:
+        """A grid-frame heading [rad] in the map frame, wrapped to ``(-pi, pi]``."""
+        return _wrap(theta + self.yaw) if self.yaw else theta
+
+    def heading_to_grid(self, theta: float) -> float:
+        """A map-frame heading [rad] in the grid frame, wrapped to ``(-pi, pi]``."""
+        return _wrap(theta - self.yaw) if self.yaw else theta
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON form (``map.frame``)."""
+        return {"frame_id": self.frame_id, "origin": [self.x, self.y, self.yaw]}
+
+
+def _wrap(a: float) -> float:
+    w = math.atan2(math.sin(a), math.cos(a))
+    return math.pi if w == -math.pi else w
+
+
 @dataclass(frozen=True)
 class WorldMap:
-    """The world ``[0, width] x [0, height]`` [m] and its obstacles (obstacle k is 1-based)."""
+    """The world ``[0, width] x [0, height]`` [m] and its obstacles (obstacle k is 1-based).
+
+    Attributes:
+        width, height: the world box [m] (grid frame).
+        obstacles: the obstacles, each with its own h-signature anchor.
+        boundary: the free space's outer wall as a simple polygon [m] (grid frame), or
+            ``None`` when the box's edges are the only walls. Everything outside it is
+            wall; the obstacles are its holes.
+        frame: where the grid frame lies in the map frame.
+    """
 
     width: float
     height: float
     obstacles: tuple[Obstacle, ...] = ()
+    boundary: Polyline | None = None
+    frame: Frame = field(default_factory=Frame)
 
     @cached_property
     def anchors(self) -> tuple[Point, ...]:
@@ -148,12 +235,60 @@ class WorldMap:
         """The obstacles as shapely polygons, in obstacle order."""
         return tuple(o.shape for o in self.obstacles)
 
+    @cached_property
+    def boundary_shape(self) -> ShapelyPolygon | None:
+        """The boundary as a shapely polygon, or ``None``."""
+        return None if self.boundary is None else ShapelyPolygon(self.boundary)
+
+    @cached_property
+    def outside(self) -> BaseGeometry:
+        """The part of the box outside the boundary (empty without a boundary)."""
+        b = self.boundary_shape
+        if b is None:
+            return ShapelyPolygon()
+        return shapely.box(0.0, 0.0, self.width, self.height).difference(b)
+
+    @cached_property
+    def wall_pieces(self) -> tuple[ShapelyPolygon, ...]:
+        """:attr:`outside` cut into simple polygons (no holes), for the simulator's contact
+        kernels, which take simple polygons.
+
+        The outside of a simple boundary is the box with a hole; a vertical cut through a
+        point inside the boundary leaves pieces that each reach the cut, hence no holes.
+        """
+        out = self.outside
+        b = self.boundary_shape
+        if b is None or out.is_empty:
+            return ()
+        cx = float(b.point_on_surface().x)
+        pieces: list[ShapelyPolygon] = []
+        for half in (
+            shapely.box(0.0, 0.0, cx, self.height),
+            shapely.box(cx, 0.0, self.width, self.height),
+        ):
+            part = out.intersection(half)
+            geoms = getattr(part, "geoms", (part,))
+            for g in geoms:
+                if isinstance(g, ShapelyPolygon) and g.area > 0:
+                    if g.interiors:  # pragma: no cover - excluded by the argument above
+                        g = ShapelyPolygon(g.exterior)
+                    pieces.append(shapely.orient_polygons(g))
+        return tuple(pieces)
+
 
 @dataclass(frozen=True, slots=True)
 class Robot:
-    """The robot: a disc of ``radius`` [m] (paper §5.3: 0.5)."""
+    """The robot.
+
+    Attributes:
+        radius: the robot is a disc of this radius [m] (paper §5.3: 0.5).
+        clearance: safety margin beyond the radius [m] that the reference path and its
+            guide keep from obstacles where there is room (Nav2-inflation style; default
+            :data:`DEFAULT_CLEARANCE`). Start and goal need only the radius.
+    """
 
     radius: float = DEFAULT_ROBOT_RADIUS
+    clearance: float = DEFAULT_CLEARANCE
 
 
 @dataclass(frozen=True, slots=True)
@@ -205,6 +340,8 @@ class Problem:
     robot: Robot = field(default_factory=Robot)
     name: str | None = None
     description: str | None = None
+    goal_heading: bool = False
+    """``goal.theta`` was given: tracking ends with a turn in place to it."""
 
     @property
     def scenario(self) -> int:
@@ -267,13 +404,16 @@ def parse_point(value: object, where: str) -> Point:
     return (_number(value[0], f"{where}[0]"), _number(value[1], f"{where}[1]"))
 
 
-def _parse_pose(value: object, where: str) -> Pose:
+def _parse_pose(value: object, where: str, frame: Frame) -> tuple[Pose, bool]:
+    """The pose in the grid frame, and whether ``theta`` was given."""
     obj = _require_mapping(value, where)
     _reject_unknown(obj, {"x", "y", "theta"}, where)
     x = _number(_get(obj, "x", where), f"{where}.x")
     y = _number(_get(obj, "y", where), f"{where}.y")
-    theta = _number(obj["theta"], f"{where}.theta") if "theta" in obj else 0.0
-    return Pose(x, y, theta)
+    given = obj.get("theta") is not None
+    theta = _number(obj["theta"], f"{where}.theta") if given else 0.0
+    gx, gy = frame.to_grid((x, y))
+    return Pose(gx, gy, frame.heading_to_grid(theta) if given else 0.0), given
 
 
 def _parse_obstacle(value: object, where: str) -> Obstacle:
@@ -309,9 +449,47 @@ def _parse_obstacle(value: object, where: str) -> Obstacle:
     raise InvalidProblem(f"must be 'rectangle' or 'polygon', got {kind!r}", f"{where}.type")
 
 
+def _parse_frame(value: object) -> Frame:
+    obj = _require_mapping(value, "map.frame")
+    _reject_unknown(obj, {"frame_id", "origin"}, "map.frame")
+    fid = obj.get("frame_id", "map")
+    if not isinstance(fid, str) or not 0 < len(fid) <= 200:
+        raise InvalidProblem("must be a non-empty string", "map.frame.frame_id")
+    raw = obj.get("origin", [0.0, 0.0, 0.0])
+    if isinstance(raw, str | bytes) or not isinstance(raw, Sequence) or len(raw) not in (2, 3):
+        raise InvalidProblem("must be [x, y, yaw] (numbers, yaw in rad)", "map.frame.origin")
+    vals = [_number(v, f"map.frame.origin[{i}]") for i, v in enumerate(raw)]
+    return Frame(fid, vals[0], vals[1], vals[2] if len(vals) == 3 else 0.0)
+
+
+def _parse_boundary(raw: object, width: float, height: float) -> Polyline:
+    where = "map.boundary"
+    if isinstance(raw, str | bytes) or not isinstance(raw, Sequence):
+        raise InvalidProblem("must be a list of [x, y] points", where)
+    if not 3 <= len(raw) <= MAX_BOUNDARY_VERTICES:
+        raise InvalidProblem(
+            f"must have between 3 and {MAX_BOUNDARY_VERTICES} vertices, got {len(raw)}", where
+        )
+    verts = tuple(parse_point(p, f"{where}[{i}]") for i, p in enumerate(raw))
+    if len(verts) > 3 and verts[0] == verts[-1]:
+        verts = verts[:-1]
+    ring = ShapelyPolygon(verts)
+    if not ring.exterior.is_simple or not ring.is_valid or ring.area <= 0.0:
+        raise InvalidProblem(
+            "polygon is not simple (its edges cross, repeat or enclose no area)", where
+        )
+    x0, y0, x1, y1 = ring.bounds
+    tol = ENDPOINT_TOLERANCE
+    if x0 < -tol or y0 < -tol or x1 > width + tol or y1 > height + tol:
+        raise InvalidProblem(
+            f"boundary lies outside the map [0, {width:g}] x [0, {height:g}]", where
+        )
+    return verts
+
+
 def _parse_map(value: object, max_obstacles: int) -> WorldMap:
     obj = _require_mapping(value, "map")
-    _reject_unknown(obj, {"width", "height", "obstacles"}, "map")
+    _reject_unknown(obj, {"width", "height", "obstacles", "boundary", "frame"}, "map")
     width = _number(_get(obj, "width", "map"), "map.width", positive=True)
     height = _number(_get(obj, "height", "map"), "map.height", positive=True)
     raw = obj.get("obstacles", [])
@@ -329,7 +507,11 @@ def _parse_map(value: object, max_obstacles: int) -> WorldMap:
                 f"obstacle lies outside the map [0, {width:g}] x [0, {height:g}]",
                 f"map.obstacles[{i}]",
             )
-    return WorldMap(width, height, obstacles)
+    boundary = None
+    if obj.get("boundary") is not None:
+        boundary = _parse_boundary(obj["boundary"], width, height)
+    frame = _parse_frame(obj["frame"]) if obj.get("frame") is not None else Frame()
+    return WorldMap(width, height, obstacles, boundary, frame)
 
 
 def _check_disc_free(wmap: WorldMap, p: Point, radius: float, where: str, what: str) -> None:
@@ -345,6 +527,13 @@ def _check_disc_free(wmap: WorldMap, p: Point, radius: float, where: str, what: 
             where,
         )
     pt = ShapelyPoint(x, y)
+    b = wmap.boundary_shape
+    if b is not None and (not b.covers(pt) or b.exterior.distance(pt) < radius - tol):
+        raise InvalidProblem(
+            f"{what} at ({x:g}, {y:g}) with radius {radius:g} is not inside the free-space "
+            "boundary (map.boundary)",
+            where,
+        )
     for k, shape in enumerate(wmap.shapes):
         d = shape.distance(pt)
         if d < radius - tol:
@@ -361,8 +550,11 @@ def _first_crossed_obstacle(wmap: WorldMap, pts: Polyline) -> tuple[int, int] | 
     Lying along an edge or touching a corner is allowed: the cable may rest against an
     obstacle; it may not pass through one.
     """
+    b_shape = wmap.boundary_shape
     for s, (a, b) in enumerate(itertools.pairwise(pts)):
         seg = LineString([a, b]) if a != b else ShapelyPoint(a)
+        if b_shape is not None and not b_shape.buffer(ENDPOINT_TOLERANCE).covers(seg):
+            return s, -1
         for k, shape in enumerate(wmap.shapes):
             if seg.intersects(shape) and not seg.touches(shape):
                 inter = seg.intersection(shape)
@@ -374,12 +566,15 @@ def _first_crossed_obstacle(wmap: WorldMap, pts: Polyline) -> tuple[int, int] | 
 def _parse_cable(value: object, wmap: WorldMap, start: Pose, radius: float) -> Cable:
     obj = _require_mapping(value, "cable")
     _reject_unknown(obj, {"base", "length", "nodes"}, "cable")
-    base = parse_point(_get(obj, "base", "cable"), "cable.base")
+    frame = wmap.frame
+    base = frame.to_grid(parse_point(_get(obj, "base", "cable"), "cable.base"))
     length = _number(_get(obj, "length", "cable"), "cable.length", positive=True)
     bx, by = base
     if not (0.0 <= bx <= wmap.width and 0.0 <= by <= wmap.height):
         raise InvalidProblem("cable base lies outside the map", "cable.base")
     bp = ShapelyPoint(bx, by)
+    if wmap.boundary_shape is not None and not wmap.boundary_shape.covers(bp):
+        raise InvalidProblem("cable base is outside the free-space boundary", "cable.base")
     for k, shape in enumerate(wmap.shapes):
         if shape.contains(bp):
             raise InvalidProblem(f"cable base is inside obstacle {k + 1}", "cable.base")
@@ -393,7 +588,7 @@ def _parse_cable(value: object, wmap: WorldMap, start: Pose, radius: float) -> C
                 f"must have between 2 and {MAX_CABLE_NODES} points, got {len(raw)}",
                 "cable.nodes",
             )
-        nodes = tuple(parse_point(p, f"cable.nodes[{i}]") for i, p in enumerate(raw))
+        nodes = tuple(frame.to_grid(parse_point(p, f"cable.nodes[{i}]")) for i, p in enumerate(raw))
         if math.dist(nodes[0], base) > ENDPOINT_TOLERANCE:
             raise InvalidProblem("the cable must start at cable.base", "cable.nodes[0]")
         if math.dist(nodes[-1], start.xy) > radius + ENDPOINT_TOLERANCE:
@@ -417,7 +612,8 @@ def _parse_cable(value: object, wmap: WorldMap, start: Pose, radius: float) -> C
             if nodes is not None
             else ("the straight cable from the base to the start")
         )
-        raise InvalidProblem(f"{detail} crosses obstacle {k + 1}", where)
+        what = "the free-space boundary (map.boundary)" if k < 0 else f"obstacle {k + 1}"
+        raise InvalidProblem(f"{detail} crosses {what}", where)
     deployed = path_length(pts)
     if deployed > length * (1.0 + 1e-9) + ENDPOINT_TOLERANCE:
         raise InvalidProblem(
@@ -442,16 +638,23 @@ def problem_from_dict(data: object, *, max_obstacles: int = MAX_OBSTACLES) -> Pr
     wmap = _parse_map(_get(obj, "map", ""), max_obstacles)
     robot_raw = obj.get("robot", {})
     robot_obj = _require_mapping(robot_raw, "robot")
-    _reject_unknown(robot_obj, {"radius"}, "robot")
+    _reject_unknown(robot_obj, {"radius", "clearance"}, "robot")
     radius = (
         _number(robot_obj["radius"], "robot.radius", positive=True)
         if "radius" in robot_obj
         else DEFAULT_ROBOT_RADIUS
     )
+    clearance = (
+        _number(robot_obj["clearance"], "robot.clearance")
+        if "clearance" in robot_obj
+        else DEFAULT_CLEARANCE
+    )
+    if not 0.0 <= clearance <= 10.0:
+        raise InvalidProblem(f"must be in [0, 10] m, got {clearance:g}", "robot.clearance")
     if 2 * radius >= min(wmap.width, wmap.height):
         raise InvalidProblem("the robot does not fit in the map", "robot.radius")
-    start = _parse_pose(_get(obj, "start", ""), "start")
-    goal = _parse_pose(_get(obj, "goal", ""), "goal")
+    start, _ = _parse_pose(_get(obj, "start", ""), "start", wmap.frame)
+    goal, goal_heading = _parse_pose(_get(obj, "goal", ""), "goal", wmap.frame)
     _check_disc_free(wmap, start.xy, radius, "start", "start")
     _check_disc_free(wmap, goal.xy, radius, "goal", "goal")
     cable = _parse_cable(_get(obj, "cable", ""), wmap, start, radius)
@@ -465,9 +668,10 @@ def problem_from_dict(data: object, *, max_obstacles: int = MAX_OBSTACLES) -> Pr
         start=start,
         goal=goal,
         cable=cable,
-        robot=Robot(radius),
+        robot=Robot(radius, clearance),
         name=name if isinstance(name, str) else None,
         description=desc if isinstance(desc, str) else None,
+        goal_heading=goal_heading,
     )
 
 
@@ -477,26 +681,43 @@ def _obstacle_to_dict(o: Obstacle) -> dict[str, Any]:
     return {"type": "polygon", "vertices": [list(v) for v in o.vertices]}
 
 
+def map_to_dict(wmap: WorldMap) -> dict[str, Any]:
+    """The JSON form of a map (``problem.map``)."""
+    out: dict[str, Any] = {
+        "width": wmap.width,
+        "height": wmap.height,
+        "obstacles": [_obstacle_to_dict(o) for o in wmap.obstacles],
+    }
+    if wmap.boundary is not None:
+        out["boundary"] = [list(p) for p in wmap.boundary]
+    if wmap.frame != Frame():
+        out["frame"] = wmap.frame.to_dict()
+    return out
+
+
 def problem_to_dict(problem: Problem) -> dict[str, Any]:
-    """The JSON form of a problem; ``problem_from_dict(problem_to_dict(p)) == p``."""
+    """The JSON form of a problem; ``problem_from_dict(problem_to_dict(p)) == p`` (exactly
+    when the map's frame is the identity; up to rounding of the rotation otherwise)."""
+    fr = problem.map.frame
     out: dict[str, Any] = {}
     if problem.name is not None:
         out["name"] = problem.name
     if problem.description is not None:
         out["description"] = problem.description
-    out["map"] = {
-        "width": problem.map.width,
-        "height": problem.map.height,
-        "obstacles": [_obstacle_to_dict(o) for o in problem.map.obstacles],
-    }
-    out["robot"] = {"radius": problem.robot.radius}
-    out["start"] = {"x": problem.start.x, "y": problem.start.y, "theta": problem.start.theta}
-    out["goal"] = {"x": problem.goal.x, "y": problem.goal.y}
-    if problem.goal.theta != 0.0:
+    out["map"] = map_to_dict(problem.map)
+    out["robot"] = {"radius": problem.robot.radius, "clearance": problem.robot.clearance}
+    sx, sy = fr.to_map(problem.start.xy)
+    out["start"] = {"x": sx, "y": sy, "theta": fr.heading_to_map(problem.start.theta)}
+    gx, gy = fr.to_map(problem.goal.xy)
+    out["goal"] = {"x": gx, "y": gy}
+    if problem.goal_heading or problem.goal.theta != 0.0:
         # a goal heading is optional input; keep it so that the round trip is exact
-        out["goal"]["theta"] = problem.goal.theta
-    cable: dict[str, Any] = {"base": list(problem.cable.base), "length": problem.cable.length}
+        out["goal"]["theta"] = fr.heading_to_map(problem.goal.theta)
+    cable: dict[str, Any] = {
+        "base": list(fr.to_map(problem.cable.base)),
+        "length": problem.cable.length,
+    }
     if problem.cable.nodes is not None:
-        cable["nodes"] = [list(p) for p in problem.cable.nodes]
+        cable["nodes"] = [list(fr.to_map(p)) for p in problem.cable.nodes]
     out["cable"] = cable
     return out

@@ -85,13 +85,16 @@ class ClearanceField:
 def clearance_field(wmap: MapLike) -> ClearanceField:
     """The (cached) clearance field of ``wmap``: its obstacles united with the walls.
 
-    The walls are the frame ``[-m, W + m] x [-m, H + m]`` minus the map box, ``m = W + H``;
+    The walls are the frame ``[-m, W + m] x [-m, H + m]`` minus the map box, ``m = W + H``,
+    and the part of the box outside the free-space boundary (``map.boundary``) if any;
     inside the map the distance to the frame is the distance to the nearest map edge.
     """
     w, h = wmap.width, wmap.height
     m = w + h
     walls = shapely.box(-m, -m, w + m, h + m).difference(shapely.box(0.0, 0.0, w, h))
-    return ClearanceField(shapely.union_all([walls, *wmap.shapes]))
+    outside = getattr(wmap, "outside", None)  # beyond the free-space boundary, if any
+    extra = [outside] if outside is not None and not outside.is_empty else []
+    return ClearanceField(shapely.union_all([walls, *extra, *wmap.shapes]))
 
 
 def path_clearance(wmap: MapLike, path: Sequence[Point]) -> float:

@@ -27,6 +27,17 @@ class ``h`` shorter than ``T + L``. So:
 
 The required length of a candidate of robot length ``l`` is at most ``T + l`` (the
 robot's path is also a cable path), so each cable look-up has a finite bound too.
+
+Clearance and guide (ours, not the paper's). The class is chosen as above, for a disc of
+the robot's radius. The returned path is then the shortest path *of that class* for a disc
+of ``radius + clearance`` (``robot.clearance``), so it keeps the safety margin wherever the
+class allows it; where a gap of the class is narrower, the margin is halved, then dropped
+(the path keeps what room there is) and ``clearance.below_margin`` lists the segments
+that come closer than ``radius + clearance`` to an obstacle or a wall. The ``guide`` is the
+same class drawn for ``radius + clearance + guide_margin`` (with the same fallback): a
+path a pure-pursuit tracker can follow without touching anything, cheap enough for the
+synchronous call (one more search on a cached graph). Neither changes the class, hence
+neither changes the cable or the feasibility.
 """
 
 from __future__ import annotations
@@ -48,7 +59,7 @@ from tcfpp_core.homotopy.hsearch import (
 )
 from tcfpp_core.homotopy.signature import concat, h_signature
 from tcfpp_core.homotopy.visibility import DEFAULT_QUAD_SEGS, VisibilityGraph, visibility_graph
-from tcfpp_core.problem import Problem
+from tcfpp_core.problem import Frame, Problem
 
 __all__ = [
     "INFEASIBLE_MESSAGE",
@@ -93,6 +104,8 @@ class HomotopyParams:
         report_expansions: budget of the search that reports the exact required cable
             length of infeasible candidates (longer than the cable); reporting only,
             feasibility never depends on it.
+        guide_margin: room the guide keeps beyond ``radius + clearance`` where the class
+            allows it [m] (see the module doc).
     """
 
     method: str = "default"
@@ -103,6 +116,7 @@ class HomotopyParams:
     max_expansions: int = DEFAULT_MAX_EXPANSIONS
     max_candidates: int = 500
     report_expansions: int = 2_000
+    guide_margin: float = 0.25
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -120,9 +134,15 @@ class HomotopyParams:
         res = self.grid_resolution
         if not isinstance(res, int | float) or not math.isfinite(res) or res <= 0:
             raise InvalidOption("must be a positive finite number [m]", "grid_resolution")
-        m = self.bound_margin
-        if not isinstance(m, int | float) or not math.isfinite(m) or m < 0:
-            raise InvalidOption("must be a non-negative finite number [m]", "bound_margin")
+        for name in ("bound_margin", "guide_margin"):
+            m = getattr(self, name)
+            if (
+                isinstance(m, bool)
+                or not isinstance(m, int | float)
+                or not math.isfinite(m)
+                or m < 0
+            ):
+                raise InvalidOption("must be a non-negative finite number [m]", name)
 
 
 @dataclass(frozen=True)
@@ -190,6 +210,14 @@ class ReferencePathResult:
             robot has no path of them within ``search_bound`` (listed in
             ``thin_only_classes``); ``None`` otherwise.
         thin_only_classes: those classes.
+        guide: the chosen class drawn with room to spare (module doc), or ``None``.
+        clearance_kept: the margin beyond the radius the reference path was drawn with
+            [m] (``robot.clearance``, or less where the class has no room), or ``None``.
+        below_margin: segments of the reference path that come closer than
+            ``radius + clearance`` to an obstacle or wall: ``(index, clearance beyond the
+            radius [m])``.
+        frame: the map's frame; paths are stored in the grid frame and serialised in it.
+        goal_theta: the requested goal heading [rad, grid frame], or ``None``.
     """
 
     feasible: bool
@@ -208,15 +236,51 @@ class ReferencePathResult:
     search_bound: float | None
     proof: str | None = None
     thin_only_classes: tuple[HSignature, ...] = ()
+    guide: Polyline | None = None
+    clearance_kept: float | None = None
+    below_margin: tuple[tuple[int, float], ...] = ()
+    frame: Frame = field(default_factory=Frame)
+    goal_theta: float | None = None
+
+    def _points(self, path: Polyline | None) -> list[list[float]] | None:
+        if path is None:
+            return None
+        return [list(self.frame.to_map(p)) for p in path]
+
+    def _poses(self, path: Polyline | None) -> dict[str, Any] | None:
+        """nav_msgs/Path style: ``frame_id`` and poses ``{x, y, yaw}`` in the map frame;
+        each pose faces along its outgoing segment, the last one the goal heading (or the
+        last segment's)."""
+        if path is None:
+            return None
+        fr = self.frame
+        poses = []
+        for i, p in enumerate(path):
+            a, b = (path[i], path[i + 1]) if i + 1 < len(path) else (path[i - 1], path[i])
+            yaw = math.atan2(b[1] - a[1], b[0] - a[0]) if a != b else 0.0
+            if i + 1 == len(path) and self.goal_theta is not None:
+                yaw = self.goal_theta
+            x, y = fr.to_map(p)
+            poses.append({"x": x, "y": y, "yaw": fr.heading_to_map(yaw)})
+        return {"frame_id": fr.frame_id, "poses": poses}
 
     def to_dict(self) -> dict[str, Any]:
-        """The response JSON of ``tcfpp reference-path`` / ``POST /v1/reference-paths``."""
+        """The response JSON of ``tcfpp reference-path`` / ``POST /v1/reference-paths``.
+
+        Paths are in the map frame: ``reference_path`` (bare points, as before) and
+        ``path`` / ``guide`` (``frame_id`` and poses).
+        """
         return {
             "feasible": self.feasible,
             "method": self.method,
-            "reference_path": (
-                None if self.reference_path is None else [list(p) for p in self.reference_path]
-            ),
+            "frame_id": self.frame.frame_id,
+            "reference_path": self._points(self.reference_path),
+            "path": self._poses(self.reference_path),
+            "guide": self._poses(self.guide),
+            "clearance": {
+                "kept": self.clearance_kept,
+                "below_margin": [{"segment": i, "clearance": c} for i, c in self.below_margin],
+            },
             "length": self.length,
             "h_signature": None if self.h_signature is None else list(self.h_signature),
             "cable": {
@@ -499,6 +563,67 @@ def compute_reference_path(
         NoPath: start and goal are not connected at all.
     """
     params = params or HomotopyParams()
-    if params.method == "yen":
-        return _yen(problem, params)
-    return _default(problem, params)
+    result = _yen(problem, params) if params.method == "yen" else _default(problem, params)
+    return _draw(problem, params, result)
+
+
+def _in_class(
+    problem: Problem, params: HomotopyParams, h: HSignature, length: float, margins: list[float]
+) -> tuple[Polyline, float] | None:
+    """The shortest path of class ``h`` for the first of ``radius + m`` (``m`` in
+    ``margins``) that has one, and that ``m``."""
+    r = problem.robot.radius
+    for m in margins:
+        try:
+            path = shortest_path_in_class(
+                problem.map,
+                r + m,
+                problem.start.xy,
+                problem.goal.xy,
+                h,
+                bound=2.0 * length + 4.0 * (r + m) + 1.0,
+                quad_segs=params.quad_segs,
+                max_expansions=params.max_expansions,
+            )
+        except NoPath:
+            continue
+        return path, m
+    return None
+
+
+def _draw(
+    problem: Problem, params: HomotopyParams, result: ReferencePathResult
+) -> ReferencePathResult:
+    """The chosen class drawn with the clearance, its guide and the clearance report."""
+    from tcfpp_core.geometry.clearance import clearance_field
+
+    goal_theta = problem.goal.theta if problem.goal_heading else None
+    out = dataclasses.replace(result, frame=problem.map.frame, goal_theta=goal_theta)
+    if not result.feasible or result.reference_path is None or result.h_signature is None:
+        return out
+    c = problem.robot.clearance
+    h, length = result.h_signature, result.length or path_length(result.reference_path)
+    path, kept = result.reference_path, 0.0
+    if c > 0:
+        drawn = _in_class(problem, params, h, length, [c, c / 2.0])
+        if drawn is not None:
+            path, kept = drawn
+    g = params.guide_margin
+    guide_drawn = _in_class(problem, params, h, length, [c + g, c + g / 2.0]) if g > 0 else None
+    guide = guide_drawn[0] if guide_drawn is not None else path
+    r = problem.robot.radius
+    field = clearance_field(problem.map)
+    below = []
+    if kept < c:
+        for i in range(len(path) - 1):
+            d = field.segment(path[i], path[i + 1]) - r
+            if d < c - 1e-9:
+                below.append((i, d))
+    return dataclasses.replace(
+        out,
+        reference_path=path,
+        length=path_length(path),
+        guide=guide,
+        clearance_kept=kept,
+        below_margin=tuple(below),
+    )

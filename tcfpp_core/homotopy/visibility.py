@@ -16,6 +16,11 @@ obstacle united with the sum of each edge). Hence:
 
 ``r = 0`` gives the raw obstacles in the map box (the space of a thin cable).
 
+A map with a free-space boundary (``map.boundary``, an imported occupancy grid's outer
+wall) is eroded by the same polygon: the boundary minus the sum of each of its edges with
+the ``4q``-gon, the exact Minkowski erosion, so a path of the eroded region keeps the disc
+inside the boundary.
+
 Shortest paths bend only at reflex vertices of the free space, and there tangentially,
 so the graph keeps those vertices and the bitangent segments between them that stay in
 the free space (Lozano-Pérez & Wesley 1979; the reduced visibility graph). Each edge
@@ -34,8 +39,8 @@ from functools import lru_cache
 
 import numpy as np
 import shapely
-from shapely.geometry import MultiPolygon
 from shapely.geometry import Point as ShapelyPoint
+from shapely.geometry import Polygon as ShapelyPolygon
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import nearest_points
 
@@ -50,6 +55,7 @@ __all__ = [
     "VisibilityGraph",
     "circumradius",
     "clear_graph_cache",
+    "erode_boundary",
     "inflate_obstacle",
     "visibility_graph",
 ]
@@ -280,20 +286,35 @@ def _reflex_vertices(
     )
 
 
+def erode_boundary(shape: BaseGeometry, radius: float, quad_segs: int) -> BaseGeometry:
+    """The points of polygon ``shape`` whose ``4q``-gon of a disc of ``radius`` [m] lies in it.
+
+    For a convex, centrally symmetric ``P``: ``x + P`` lies in the polygon iff ``x`` does
+    and ``x + P`` meets no edge, i.e. ``x`` is outside every ``edge + P``.
+    """
+    if radius <= 0:
+        return shape
+    disc = _disc_polygon(radius, quad_segs)
+    verts = np.asarray(shape.exterior.coords)[:-1]
+    nxt = np.roll(verts, -1, axis=0)
+    pts = np.concatenate((verts[:, None, :] + disc[None], nxt[:, None, :] + disc[None]), axis=1)
+    hulls = shapely.convex_hull(shapely.multipoints(pts))
+    return shape.difference(shapely.union_all(hulls))
+
+
 @lru_cache(maxsize=_GRAPH_CACHE_SIZE)
 def _build(wmap: WorldMap, radius: float, quad_segs: int) -> VisibilityGraph:
     r = radius
-    box = shapely.box(r, r, wmap.width - r, wmap.height - r)
+    box: BaseGeometry = shapely.box(r, r, wmap.width - r, wmap.height - r)
+    if wmap.boundary_shape is not None:
+        box = box.intersection(erode_boundary(wmap.boundary_shape, r, quad_segs))
     grown = [inflate_obstacle(s, r, quad_segs) for s in wmap.shapes]
     blocked = shapely.union_all(grown) if grown else shapely.Polygon()
     free = box.difference(blocked) if not blocked.is_empty else box
-    if isinstance(free, MultiPolygon):
-        parts = tuple(free.geoms)
-    elif free.is_empty:
-        parts = ()
-    else:
-        parts = (free,)
-    parts = tuple(p for p in parts if p.area > 0)
+    # a Polygon, a MultiPolygon or (after the boundary's intersection) a collection
+    parts = tuple(
+        p for p in shapely.get_parts(free) if isinstance(p, ShapelyPolygon) and p.area > 0
+    )
     verts, prevs, nexts, comps = _reflex_vertices(parts)
     test_region = free.buffer(_EPS, join_style="mitre") if parts else free
     shapely.prepare(test_region)

@@ -56,7 +56,8 @@ class ObstacleArrays:
         rect_ids: ``(R,)`` 1-based obstacle id of each rectangle.
         poly_verts: ``(M, 2)`` vertices of all polygons, concatenated [m].
         poly_offsets: ``(P + 1,)``: polygon ``k`` is ``poly_verts[off[k]:off[k+1]]``.
-        poly_ids: ``(P,)`` 1-based obstacle id of each polygon.
+        poly_ids: ``(P,)`` 1-based obstacle id of each polygon; the pieces of the wall
+            beyond ``map.boundary`` follow with ids ``n + 1, ...``.
         width, height: the map [m]; its edges are walls.
     """
 
@@ -84,6 +85,12 @@ class ObstacleArrays:
                 verts.extend(ob.vertices)
                 offsets.append(len(verts))
                 poly_ids.append(k)
+        # The wall beyond the free-space boundary, as simple polygons with ids after the
+        # obstacles' (they carry no h-signature letter; contacts with them are contacts).
+        for k, piece in enumerate(wmap.wall_pieces, start=len(wmap.obstacles) + 1):
+            verts.extend((float(x), float(y)) for x, y in piece.exterior.coords[:-1])
+            offsets.append(len(verts))
+            poly_ids.append(k)
         return cls(
             rects=np.asarray(rects, dtype=np.float64).reshape(-1, 4),
             rect_ids=np.asarray(rect_ids, dtype=np.int64),
