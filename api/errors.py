@@ -21,6 +21,7 @@ from services.errors import (
     IdempotencyMismatch,
     NotFound,
     QueueFull,
+    QuotaExceeded,
     ServiceError,
     Unavailable,
 )
@@ -155,6 +156,15 @@ def _service(request: Request, exc: ServiceError) -> JSONResponse:
             exc.message,
             headers={"Retry-After": str(exc.retry_after_s)},
         )
+    if isinstance(exc, QuotaExceeded):
+        return problem_response(
+            request,
+            507,
+            "storage-quota-exceeded",
+            "Policy storage quota exceeded",
+            exc.message,
+            errors=errors,
+        )
     if isinstance(exc, Unavailable):
         return problem_response(
             request,
@@ -195,6 +205,18 @@ def _redis(request: Request, exc: Exception) -> JSONResponse:
     )
 
 
+def _redis_full(request: Request, exc: Exception) -> JSONResponse:
+    _log.warning("redis refused a write: %s", exc)
+    return problem_response(
+        request,
+        503,
+        "store-full",
+        "Service unavailable",
+        "the job store is full (its memory limit is reached); nothing was written",
+        headers={"Retry-After": "30"},
+    )
+
+
 def _unexpected(request: Request, exc: Exception) -> JSONResponse:
     _log.exception("unhandled error on %s", request.url.path)
     return problem_response(
@@ -211,4 +233,6 @@ def install_error_handlers(app: FastAPI) -> None:
     app.add_exception_handler(StarletteHTTPException, _http)  # type: ignore[arg-type]
     app.add_exception_handler(redis.ConnectionError, _redis)
     app.add_exception_handler(redis.TimeoutError, _redis)
+    app.add_exception_handler(redis.exceptions.OutOfMemoryError, _redis_full)
+    app.add_exception_handler(redis.exceptions.BusyLoadingError, _redis)
     app.add_exception_handler(Exception, _unexpected)

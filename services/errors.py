@@ -11,6 +11,7 @@ __all__ = [
     "IdempotencyMismatch",
     "NotFound",
     "QueueFull",
+    "QuotaExceeded",
     "ServiceError",
     "Unavailable",
 ]
@@ -52,3 +53,17 @@ class QueueFull(ServiceError):
 
 class Unavailable(ServiceError):
     """A backing service (Redis, the broker) does not answer."""
+
+
+class QuotaExceeded(ServiceError):
+    """Storing this would take the tenant past its policy storage quota.
+
+    Args:
+        used_bytes: what the tenant stores now [bytes].
+        quota_bytes: the quota [bytes].
+    """
+
+    def __init__(self, message: str, *, used_bytes: int, quota_bytes: int) -> None:
+        super().__init__(message, "policy_quota_bytes")
+        self.used_bytes = used_bytes
+        self.quota_bytes = quota_bytes

@@ -7,9 +7,10 @@ not depend on Celery's result backend: Celery carries only the job id.
 State machine::
 
     queued ──► running ──► succeeded | failed | cancelled
-       │          ▲  │
-       │          └──┘  (worker lost: the same job is started again, attempts + 1)
-       └──► cancelled   (a queued job cancelled never runs)
+     ▲ │          ▲  │
+     │ │          └──┘  (worker lost: the same job is started again, attempts + 1)
+     │ └──► cancelled   (a queued job cancelled never runs)
+     └──────── running  (handed back by a worker that stops gracefully: attempts - 1)
 
 A running job holds a *lease*: a random token, the holder (``host:pid``) and a heartbeat
 time renewed every ``heartbeat_interval_s`` by the attempt. A new delivery of the job's
@@ -123,6 +124,18 @@ if redis.call('HGET', KEYS[1], 'cancel_requested') == '1' then return 1 end
 return 0
 """
 
+# KEYS: job; ARGV: token, now. A running attempt gives its job back (graceful stop): the
+# job is queued again, the attempt does not count, and it is marked not yet published.
+_LUA_HAND_BACK = """
+if redis.call('HGET', KEYS[1], 'lease') ~= ARGV[1] then return 0 end
+if redis.call('HGET', KEYS[1], 'status') ~= 'running' then return 0 end
+redis.call('HSET', KEYS[1], 'status', 'queued', 'updated_at', ARGV[2])
+redis.call('HINCRBY', KEYS[1], 'attempts', -1)
+redis.call('HINCRBY', KEYS[1], 'handbacks', 1)
+redis.call('HDEL', KEYS[1], 'lease', 'dispatched_at')
+return 1
+"""
+
 # KEYS: job, tenant_active, active, stats; ARGV: id, token, to, now, ttl, field, value, ...
 _LUA_FINISH_ATTEMPT = (
     _LUA_FINISH
@@ -226,6 +239,7 @@ class JobRecord:
     result: dict[str, Any] | None
     error: dict[str, Any] | None
     time_limit_s: float
+    handbacks: int = 0
 
     @property
     def redeliveries(self) -> int:
@@ -263,6 +277,7 @@ class JobRecord:
             result=decoded["result"],
             error=decoded["error"],
             time_limit_s=float(h.get("time_limit_s") or 0.0),
+            handbacks=int(h.get("handbacks") or 0),
         )
 
 
@@ -308,6 +323,7 @@ class JobStore:
         self._fail_queued = client.register_script(_LUA_FAIL_QUEUED)
         self._reap = client.register_script(_LUA_REAP)
         self._fail_running = client.register_script(_LUA_FAIL_RUNNING)
+        self._hand_back = client.register_script(_LUA_HAND_BACK)
 
     # -- creation ------------------------------------------------------------------------
 
@@ -573,6 +589,12 @@ class JobStore:
             args=[job_id, token, status, _fmt(_now()), self._retention_s, *extra],
         )
         return bool(ok)
+
+    def hand_back(self, job_id: str, token: str) -> bool:
+        """Queue the job again from the attempt holding ``token``, without counting the
+        attempt (a graceful stop, not a lost worker). The caller publishes it again; if it
+        cannot, the job is a queued job never published, which the reaper publishes."""
+        return bool(self._hand_back(keys=[self._k.job(job_id)], args=[token, _fmt(_now())]))
 
     def cancel(self, job_id: str, tenant: str) -> JobRecord:
         """Cancel: a queued job ends ``cancelled`` now; a running one is asked to stop.

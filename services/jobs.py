@@ -26,6 +26,7 @@ __all__ = [
     "cancel_job",
     "decode_page_token",
     "encode_page_token",
+    "estimated_policy_bytes",
     "get_job",
     "job_view",
     "list_jobs",
@@ -73,7 +74,34 @@ def validate_training(ctx: ServiceContext, training: dict[str, Any]) -> tuple[DQ
     for i, w in enumerate(params.net_arch):
         if w > s.max_net_width:
             raise InvalidOption(f"at most {s.max_net_width} units", f"training.net_arch[{i}]")
+    n_params = params.q_network_parameters()
+    if n_params > s.max_network_params:
+        raise InvalidOption(
+            f"this network has {n_params} parameters; at most {s.max_network_params} "
+            "are accepted by this service",
+            "training.net_arch",
+        )
+    if params.batch_size > s.max_batch_size:
+        raise InvalidOption(f"at most {s.max_batch_size}", "training.batch_size")
+    if params.gradient_steps > s.max_gradient_steps:
+        raise InvalidOption(f"at most {s.max_gradient_steps}", "training.gradient_steps")
+    for name in ("learning_starts", "train_freq"):
+        if getattr(params, name) > params.total_timesteps:
+            raise InvalidOption("must not exceed training.total_timesteps", f"training.{name}")
+    updates = params.gradient_updates()
+    if updates > s.max_gradient_updates:
+        raise InvalidOption(
+            f"these settings make {updates} gradient steps; at most "
+            f"{s.max_gradient_updates} are accepted (raise train_freq or lower it)",
+            "training.gradient_steps",
+        )
     return params, seed
+
+
+def estimated_policy_bytes(params: DQNParams) -> int:
+    """Upper estimate of a trained policy's zip [bytes]: the online and target networks and
+    Adam's two moments in float32, plus the zip's fixed part."""
+    return 16 * params.q_network_parameters() + 64 * 1024
 
 
 def submit_job(
@@ -114,6 +142,9 @@ def submit_job(
         where="problem",
     )
     params, seed = validate_training(ctx, dict(body.get("training") or {}))
+    ctx.policies.check_quota(
+        tenant, estimated_policy_bytes(params), ctx.settings.policy_quota_bytes
+    )
     ref = reference_path_result(problem)
     if not ref.feasible or ref.reference_path is None:
         raise InfeasibleGoal(
@@ -223,6 +254,7 @@ def job_view(rec: JobRecord, *, include_problem: bool = False) -> dict[str, Any]
         "finished_at": _iso(rec.finished_at),
         "attempts": rec.attempts,
         "redeliveries": rec.redeliveries,
+        "handbacks": rec.handbacks,
         "cancel_requested": rec.cancel_requested,
         "heartbeat_at": _iso(rec.heartbeat_at),
         "time_limit_s": rec.time_limit_s,

@@ -55,3 +55,15 @@ class Keys:
     def policy(self, policy_id: str) -> str:
         """Hash: one stored policy (zip bytes, sha256, metadata)."""
         return f"{self.prefix}policy:{policy_id}"
+
+    def tenant_policies(self, tenant: str) -> str:
+        """Sorted set: the tenant's policy ids, scored by expiry time (the quota's list)."""
+        return f"{self.prefix}tenant:{tenant}:policies"
+
+    def tenant_policy_bytes(self, tenant: str) -> str:
+        """Hash: policy id -> size in bytes, of the tenant's stored policies (the quota)."""
+        return f"{self.prefix}tenant:{tenant}:policy-bytes"
+
+    def checkpoint(self, job_id: str) -> str:
+        """Hash: a running job's latest training checkpoint (zip bytes, timesteps, lease)."""
+        return f"{self.prefix}checkpoint:{job_id}"

@@ -16,7 +16,7 @@ from services.planning import parse_problem
 from services.policy_store import PolicyInfo
 from tcfpp_core.exceptions import InfeasibleGoal
 
-__all__ = ["download_policy", "get_policy", "policy_view", "rollout_policy"]
+__all__ = ["delete_policy", "download_policy", "get_policy", "policy_view", "rollout_policy"]
 
 
 def policy_view(info: PolicyInfo) -> dict[str, Any]:
@@ -42,6 +42,11 @@ def policy_view(info: PolicyInfo) -> dict[str, Any]:
 def get_policy(ctx: ServiceContext, *, tenant: str, policy_id: str) -> dict[str, Any]:
     """One policy's description; ``NotFound`` for an unknown id or another tenant's."""
     return policy_view(ctx.policies.info(policy_id, tenant))
+
+
+def delete_policy(ctx: ServiceContext, *, tenant: str, policy_id: str) -> None:
+    """Delete a policy (its bytes leave the tenant's quota); ``NotFound`` as for a get."""
+    ctx.policies.delete(policy_id, tenant)
 
 
 def download_policy(ctx: ServiceContext, *, tenant: str, policy_id: str) -> tuple[bytes, str]:

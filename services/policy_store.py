@@ -4,6 +4,12 @@ Policies are written only by our workers, from zips they produced themselves, an
 only ever loaded from here: the API accepts no uploaded zip, since loading one unpickles
 it (stable-baselines3 zips hold pickled objects). Before a stored zip is loaded its sha256
 is checked against the one recorded when it was written.
+
+Quota: each tenant's stored bytes are counted in a hash (policy id -> size) beside a
+sorted set of its policy ids scored by expiry time; expired entries are pruned by the
+same Lua script that checks and writes, so the count follows the policies' own TTLs.
+A write that would take the tenant past its quota raises
+:class:`~services.errors.QuotaExceeded` and stores nothing.
 """
 
 from __future__ import annotations
@@ -16,10 +22,61 @@ from typing import Any
 
 import redis
 
-from services.errors import NotFound
+from services.errors import NotFound, QuotaExceeded
 from services.keys import Keys
 
 __all__ = ["PolicyInfo", "PolicyStore", "policy_id_for_job"]
+
+
+# Drop the tenant's expired entries and return its stored bytes.
+# KEYS: tenant_policies, tenant_policy_bytes; ARGV: now
+_LUA_PRUNE = """
+local function prune(zset, sizes, now)
+  local gone = redis.call('ZRANGEBYSCORE', zset, '-inf', now)
+  for _, id in ipairs(gone) do redis.call('HDEL', sizes, id) end
+  if #gone > 0 then redis.call('ZREMRANGEBYSCORE', zset, '-inf', now) end
+  local used = 0
+  for _, v in ipairs(redis.call('HVALS', sizes)) do used = used + tonumber(v) end
+  return used
+end
+"""
+
+_LUA_USED = _LUA_PRUNE + "return prune(KEYS[1], KEYS[2], ARGV[1])\n"
+
+# KEYS: policy, tenant_policies, tenant_policy_bytes
+# ARGV: now, expires_at, ttl, quota (0 = none), size, policy_id, field, value, ...
+# Returns {1, used after} or {0, used now} when the quota would be exceeded.
+_LUA_PUT = (
+    _LUA_PRUNE
+    + """
+local used = prune(KEYS[2], KEYS[3], ARGV[1])
+local old = tonumber(redis.call('HGET', KEYS[3], ARGV[6]) or '0')
+local after = used - old + tonumber(ARGV[5])
+local quota = tonumber(ARGV[4])
+if quota > 0 and after > quota then return {0, used} end
+redis.call('DEL', KEYS[1])
+redis.call('HSET', KEYS[1], unpack(ARGV, 7))
+redis.call('EXPIRE', KEYS[1], ARGV[3])
+redis.call('ZADD', KEYS[2], ARGV[2], ARGV[6])
+redis.call('HSET', KEYS[3], ARGV[6], ARGV[5])
+redis.call('EXPIRE', KEYS[2], ARGV[3])
+redis.call('EXPIRE', KEYS[3], ARGV[3])
+return {1, after}
+"""
+)
+
+# KEYS: policy, tenant_policies, tenant_policy_bytes; ARGV: tenant, policy_id
+_LUA_DELETE = """
+if redis.call('HGET', KEYS[1], 'tenant') ~= ARGV[1] then return 0 end
+redis.call('DEL', KEYS[1])
+redis.call('ZREM', KEYS[2], ARGV[2])
+redis.call('HDEL', KEYS[3], ARGV[2])
+return 1
+"""
+
+
+def _mib(n: int) -> str:
+    return f"{n / 2**20:.1f} MiB"
 
 
 def policy_id_for_job(job_id: str) -> str:
@@ -48,32 +105,99 @@ class PolicyStore:
         self._r: Any = client
         self._k = keys
         self._retention_s = retention_s
+        self._used = client.register_script(_LUA_USED)
+        self._put = client.register_script(_LUA_PUT)
+        self._delete = client.register_script(_LUA_DELETE)
+
+    def used_bytes(self, tenant: str) -> int:
+        """Bytes of the tenant's stored, unexpired policies."""
+        keys = [self._k.tenant_policies(tenant), self._k.tenant_policy_bytes(tenant)]
+        return int(self._used(keys=keys, args=[f"{time.time():.6f}"]))
+
+    def check_quota(self, tenant: str, extra_bytes: int, quota_bytes: int) -> None:
+        """Raise :class:`QuotaExceeded` unless ``extra_bytes`` more fit in the quota
+        (``quota_bytes`` 0: no quota)."""
+        if quota_bytes <= 0:
+            return
+        used = self.used_bytes(tenant)
+        if used + extra_bytes > quota_bytes:
+            raise QuotaExceeded(
+                f"the caller stores {_mib(used)} of policies and this job's policy may take "
+                f"{_mib(extra_bytes)}; the quota is {_mib(quota_bytes)}. Delete policies "
+                "(DELETE /v1/policies/{id}) or wait for them to expire",
+                used_bytes=used,
+                quota_bytes=quota_bytes,
+            )
 
     def put(
-        self, *, policy_id: str, tenant: str, job_id: str, data: bytes, metadata: dict[str, Any]
+        self,
+        *,
+        policy_id: str,
+        tenant: str,
+        job_id: str,
+        data: bytes,
+        metadata: dict[str, Any],
+        quota_bytes: int = 0,
     ) -> PolicyInfo:
-        """Store a policy zip (overwriting one of the same id) and return its description."""
+        """Store a policy zip (overwriting one of the same id) and return its description.
+
+        Raises:
+            QuotaExceeded: the tenant would hold more than ``quota_bytes`` (0: no quota);
+                nothing is stored.
+        """
         digest = hashlib.sha256(data).hexdigest()
         now = time.time()
-        key = self._k.policy(policy_id)
-        pipe = self._r.pipeline(transaction=True)
-        pipe.delete(key)
-        pipe.hset(
-            key,
-            mapping={
-                "id": policy_id,
-                "tenant": tenant,
-                "job_id": job_id,
-                "sha256": digest,
-                "size_bytes": str(len(data)),
-                "created_at": f"{now:.6f}",
-                "metadata": json.dumps(metadata, allow_nan=False),
-                "zip": data,
-            },
+        fields: dict[str, Any] = {
+            "id": policy_id,
+            "tenant": tenant,
+            "job_id": job_id,
+            "sha256": digest,
+            "size_bytes": str(len(data)),
+            "created_at": f"{now:.6f}",
+            "metadata": json.dumps(metadata, allow_nan=False),
+            "zip": data,
+        }
+        flat: list[Any] = []
+        for k, v in fields.items():
+            flat += [k, v]
+        ok, used = self._put(
+            keys=[
+                self._k.policy(policy_id),
+                self._k.tenant_policies(tenant),
+                self._k.tenant_policy_bytes(tenant),
+            ],
+            args=[
+                f"{now:.6f}",
+                f"{now + self._retention_s:.6f}",
+                self._retention_s,
+                quota_bytes,
+                len(data),
+                policy_id,
+                *flat,
+            ],
         )
-        pipe.expire(key, self._retention_s)
-        pipe.execute()
+        if not int(ok):
+            raise QuotaExceeded(
+                f"the caller stores {_mib(int(used))} of policies; this one of "
+                f"{_mib(len(data))} would exceed the quota of {_mib(quota_bytes)}",
+                used_bytes=int(used),
+                quota_bytes=quota_bytes,
+            )
         return PolicyInfo(policy_id, tenant, job_id, digest, len(data), now, metadata)
+
+    def delete(self, policy_id: str, tenant: str) -> None:
+        """Delete one of the tenant's policies (its bytes leave the quota).
+
+        Raises:
+            NotFound: no such policy, or another tenant's.
+        """
+        keys = [
+            self._k.policy(policy_id),
+            self._k.tenant_policies(tenant),
+            self._k.tenant_policy_bytes(tenant),
+        ]
+        if not self._delete(keys=keys, args=[tenant, policy_id]):
+            raise NotFound(f"no policy {policy_id!r}", "id")
 
     def info(self, policy_id: str, tenant: str | None) -> PolicyInfo:
         """The description; ``tenant=None`` reads any tenant's.

@@ -59,6 +59,47 @@ class ServiceSettings(BaseSettings):
     max_net_width: int = Field(
         default=1024, ge=1, description="Widest Q-network hidden layer accepted [units]."
     )
+    max_network_params: int = Field(
+        default=300_000,
+        ge=1,
+        description="Largest Q-network accepted, counted as trainable parameters (weights "
+        "and biases) [1]; the paper's two layers of 256 have 67,587.",
+    )
+    max_batch_size: int = Field(
+        default=1024, ge=1, description="Largest DQN mini-batch accepted [transitions]."
+    )
+    max_gradient_steps: int = Field(
+        default=64, ge=1, description="Most gradient steps per DQN update accepted [1]."
+    )
+    max_gradient_updates: int = Field(
+        default=2_000_000,
+        ge=1,
+        description="Most gradient steps in a whole training run accepted: "
+        "ceil((total_timesteps - learning_starts) / train_freq) * gradient_steps [1].",
+    )
+    policy_quota_bytes: int = Field(
+        default=256 * 1024 * 1024,
+        ge=0,
+        description="Bytes of stored policies a tenant may hold (until they expire or are "
+        "deleted); a job that would exceed it gets 507 [bytes].",
+    )
+    checkpoint_interval_s: float = Field(
+        default=30.0,
+        ge=0,
+        description="Wall time between training checkpoints saved to Redis, from which a "
+        "redelivered or handed-back job resumes; 0 turns checkpoints off [s].",
+    )
+    max_checkpoint_bytes: int = Field(
+        default=64 * 1024 * 1024,
+        ge=0,
+        description="Largest checkpoint kept (model, and replay buffer when it fits) [bytes].",
+    )
+    redis_socket_timeout_s: float = Field(
+        default=2.5,
+        gt=0,
+        le=30,
+        description="Timeout of every Redis call of the API, workers and stores [s].",
+    )
     max_path_points: int = Field(
         default=10_000, ge=2, description="Most points in a path sent to /v1/evaluations."
     )

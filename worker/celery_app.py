@@ -39,8 +39,8 @@ def make_celery(settings: ServiceSettings, **worker_conf: Any) -> Celery:
         broker_transport_options={
             "visibility_timeout": settings.effective_visibility_timeout_s,
             "global_keyprefix": settings.key_prefix + "celery:",
-            "socket_timeout": 30.0,
-            "socket_connect_timeout": 5.0,
+            "socket_timeout": settings.redis_socket_timeout_s,
+            "socket_connect_timeout": settings.redis_socket_timeout_s,
             "unacked_restore_throttle": 1,
         },
         broker_pool_limit=4,

@@ -5,8 +5,10 @@ Run a worker with ``tcfpp worker`` (or ``celery -A worker.tasks worker``).
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
+import signal
 import threading
 from typing import Any
 
@@ -44,10 +46,22 @@ def _context() -> ServiceContext:
     return _ctx
 
 
+# Set in a pool process when its worker shuts down (SIGUSR1 from the worker's main process):
+# the running job is handed back at once instead of holding the shutdown up.
+_stopping = threading.Event()
+
+
 @app.task(name=TASK_NAME, acks_late=True, reject_on_worker_lost=True)
 def train_policy_task(job_id: str) -> str:
     """Run one delivery of training job ``job_id`` (idempotent: see ``services.training``)."""
-    return run_training_job(_context(), job_id, time_limit_errors=(SoftTimeLimitExceeded,))
+    ctx = _context()
+    return run_training_job(
+        ctx,
+        job_id,
+        time_limit_errors=(SoftTimeLimitExceeded,),
+        hand_back=_stopping.is_set,
+        dispatcher=CeleryDispatcher(app, ctx.redis),
+    )
 
 
 @signals.task_failure.connect
@@ -92,6 +106,23 @@ def _limit_threads(**_: Any) -> None:
     import torch
 
     torch.set_num_threads(settings.torch_threads)
+    signal.signal(signal.SIGUSR1, lambda *_: _stopping.set())
+
+
+def _pool_pids() -> list[int]:
+    """The worker main process's children (its pool processes), from ``/proc``."""
+    me = os.getpid()
+    out = []
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            stat = open(f"/proc/{entry}/stat").read()  # noqa: SIM115
+        except OSError:
+            continue
+        if int(stat.rsplit(")", 1)[1].split()[1]) == me:
+            out.append(int(entry))
+    return out
 
 
 def _reap_once() -> None:
@@ -124,4 +155,8 @@ def _start_reaper(**_: Any) -> None:
 
 @signals.worker_shutting_down.connect
 def _stop_reaper(**_: Any) -> None:
+    """Stop the sweep, and ask the pool processes to hand their running jobs back."""
     _reaper_stop.set()
+    for pid in _pool_pids():
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.kill(pid, signal.SIGUSR1)

@@ -20,6 +20,13 @@ def get_policy(policy_id: str, ctx: Ctx, tenant: Tenant) -> dict[str, Any]:
     return with_policy_links(policies.get_policy(ctx, tenant=tenant, policy_id=policy_id))
 
 
+@router.delete("/{policy_id}", status_code=204, summary="Delete a policy")
+def delete_policy(policy_id: str, ctx: Ctx, tenant: Tenant) -> Response:
+    """Delete the stored policy; its bytes no longer count against the caller's quota."""
+    policies.delete_policy(ctx, tenant=tenant, policy_id=policy_id)
+    return Response(status_code=204)
+
+
 @router.get(
     "/{policy_id}/download",
     response_class=Response,

@@ -6,6 +6,9 @@
   every ``interval_s`` seconds of wall time;
 * :class:`StopOnRequest` polls ``should_stop`` every ``interval_s`` seconds and stops
   training cooperatively (``_on_step`` returning ``False``) when it answers true;
+* :class:`SaveCheckpoints` saves the model (and its replay buffer when it is small) every
+  ``interval_s`` seconds and hands the :class:`Checkpoint` on, so that an interrupted run
+  can resume from it (:func:`~tcfpp_core.learning.train.train_dqn`'s ``resume_from``);
 * :class:`GreedySnapshots` rolls the current policy out greedily every ``eval_interval``
   steps in a separate environment and keeps the ``keep`` best snapshots (by greedy
   return) whose rollout reached the goal.
@@ -22,15 +25,18 @@ import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from stable_baselines3.common.callbacks import BaseCallback
 
 __all__ = [
     "STATS_WINDOW",
+    "Checkpoint",
     "EpisodeStats",
     "GreedySnapshots",
     "ReportProgress",
+    "SaveCheckpoints",
     "Snapshot",
     "StopOnRequest",
     "greedy_episode",
@@ -134,6 +140,71 @@ class StopOnRequest(_Every):
         if self._should_stop():
             self.stopped = True
             return False
+        return True
+
+
+@dataclass(frozen=True)
+class Checkpoint:
+    """A saved training state.
+
+    Attributes:
+        model_path: the model as stable-baselines3's ``save`` writes it (weights, optimizer,
+            step count, exploration schedule).
+        buffer_path: the replay buffer (``save_replay_buffer``), or ``None`` when it was
+            larger than the limit and was not saved (a resumed run then refills it).
+        timesteps: training steps done when it was saved.
+    """
+
+    model_path: Path
+    buffer_path: Path | None
+    timesteps: int
+
+
+def _buffer_bytes(buffer: Any) -> int:
+    import numpy as np
+
+    return sum(v.nbytes for v in vars(buffer).values() if isinstance(v, np.ndarray))
+
+
+class SaveCheckpoints(_Every):
+    """Saves a :class:`Checkpoint` into ``directory`` every ``interval_s`` seconds of wall
+    time (not on the first step) and passes it to ``on_saved``, which owns the files.
+
+    The replay buffer is saved with it only if its arrays take at most
+    ``max_buffer_bytes``.
+    """
+
+    def __init__(
+        self,
+        directory: Path,
+        interval_s: float,
+        on_saved: Callable[[Checkpoint], None],
+        max_buffer_bytes: int,
+    ) -> None:
+        super().__init__(interval_s)
+        self.directory = Path(directory)
+        self.on_saved = on_saved
+        self.max_buffer_bytes = max_buffer_bytes
+        self._last_t = -1
+
+    def _on_training_start(self) -> None:
+        self._last = time.monotonic()  # the first checkpoint comes one interval in
+
+    def _tick(self) -> bool:
+        t = int(self.num_timesteps)
+        if t == self._last_t:
+            return True
+        self._last_t = t
+        self.directory.mkdir(parents=True, exist_ok=True)
+        model_path = self.directory / f"checkpoint-{t}.zip"
+        self.model.save(model_path)
+        buffer_path: Path | None = None
+        model: Any = self.model  # an off-policy algorithm (DQN): it has a replay buffer
+        buffer = getattr(model, "replay_buffer", None)
+        if buffer is not None and _buffer_bytes(buffer) <= self.max_buffer_bytes:
+            buffer_path = self.directory / f"buffer-{t}.pkl"
+            model.save_replay_buffer(buffer_path)
+        self.on_saved(Checkpoint(model_path, buffer_path, t))
         return True
 
 

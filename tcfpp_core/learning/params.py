@@ -12,6 +12,7 @@ out-of-range values with :class:`~tcfpp_core.exceptions.InvalidOption` naming th
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, fields
@@ -194,6 +195,22 @@ class DQNParams:
         out = asdict(self)
         out["net_arch"] = list(self.net_arch)
         return out
+
+    def q_network_parameters(self, obs_dim: int = 3, n_actions: int = 3) -> int:
+        """Trainable parameters (weights and biases) of one Q-network [1].
+
+        Defaults: the observation ``(x, y, θ)`` and the three actions of
+        ``tcfpp/TetheredRobot-v0``. The stored policy holds the network twice (online and
+        target) and Adam's two moments of the online one, about 16 bytes per parameter.
+        """
+        widths = (obs_dim, *self.net_arch, n_actions)
+        return sum(a * b + b for a, b in itertools.pairwise(widths))
+
+    def gradient_updates(self) -> int:
+        """Gradient steps of a whole run [1]: one update of ``gradient_steps`` every
+        ``train_freq`` environment steps after ``learning_starts``."""
+        after = max(0, self.total_timesteps - self.learning_starts)
+        return -(-after // self.train_freq) * self.gradient_steps
 
     def sb3_kwargs(self) -> dict[str, Any]:
         """Keyword arguments of ``stable_baselines3.DQN`` (everything but the budget)."""

@@ -497,6 +497,7 @@ def train_and_plan(
     progress: Callable[[TrainingProgress], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
     progress_interval_s: float = 1.0,
+    checkpointing: Mapping[str, Any] | None = None,
 ) -> PlanResult:
     """Plan ``problem`` with a newly trained policy (see the module doc for the stages).
 
@@ -510,6 +511,9 @@ def train_and_plan(
             ``progress_interval_s`` during training.
         should_stop: polled during training; true raises :class:`TrainingStopped`.
         progress_interval_s: wall time between progress reports [s].
+        checkpointing: ``train_dqn``'s checkpoint arguments (``checkpoint_dir``,
+            ``checkpoint_interval_s``, ``on_checkpoint``, ``max_checkpoint_buffer_bytes``,
+            ``resume_from``), passed on as they are.
 
     Raises:
         InfeasibleGoal: no homotopy class fits the cable (field ``goal``).
@@ -541,6 +545,7 @@ def train_and_plan(
         progress=progress,
         should_stop=should_stop,
         progress_interval_s=progress_interval_s,
+        **dict(checkpointing or {}),
     )
     if trained.stopped:
         raise TrainingStopped(trained.progress)

@@ -11,6 +11,13 @@ Cancellation: ``should_stop`` is polled every ``progress_interval_s`` seconds of
 (and on the first step); when it returns true training stops cooperatively at that step
 and the result says ``stopped=True``.
 
+Checkpoints: with ``checkpoint_dir`` and ``on_checkpoint``, the model (and its replay
+buffer when small) is saved every ``checkpoint_interval_s``; ``resume_from`` continues
+such a checkpoint up to the same ``total_timesteps``, with the exploration schedule where
+it was. A resumed run is not bit-for-bit the uninterrupted one (the random streams restart
+from ``seed`` and the step count), and greedy snapshots taken before the checkpoint are not
+carried over.
+
 Metadata: the zip holds an extra member ``tcfpp_metadata.json`` (ignored by
 stable-baselines3's loader), and the same JSON is written beside it as ``<policy>.json``.
 """
@@ -34,7 +41,7 @@ from tcfpp_core.learning.params import DQNParams
 from tcfpp_core.problem import Problem, problem_to_dict
 
 if TYPE_CHECKING:  # pragma: no cover
-    from tcfpp_core.learning.callbacks import Snapshot
+    from tcfpp_core.learning.callbacks import Checkpoint, Snapshot
 
 __all__ = [
     "METADATA_MEMBER",
@@ -244,6 +251,11 @@ def train_dqn(
     progress: Callable[[TrainingProgress], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
     progress_interval_s: float = 1.0,
+    checkpoint_dir: Path | None = None,
+    checkpoint_interval_s: float = 30.0,
+    on_checkpoint: Callable[[Checkpoint], None] | None = None,
+    max_checkpoint_buffer_bytes: int = 64 * 1024 * 1024,
+    resume_from: Checkpoint | None = None,
 ) -> TrainedModel:
     """Train a DQN for ``problem`` guided by ``guide`` (paper §4.3).
 
@@ -266,6 +278,12 @@ def train_dqn(
             and once at the end.
         should_stop: polled every ``progress_interval_s``; true stops training.
         progress_interval_s: wall time between progress reports and stop checks [s].
+        checkpoint_dir: where checkpoints are saved; ``None`` (or no ``on_checkpoint``)
+            saves none.
+        checkpoint_interval_s: wall time between checkpoints [s].
+        on_checkpoint: called with each saved checkpoint; it owns the files.
+        max_checkpoint_buffer_bytes: the replay buffer is saved only up to this size [bytes].
+        resume_from: a checkpoint of the same problem and parameters to continue.
 
     Raises:
         InvalidOption: ``seed``, ``progress_interval_s`` or ``keep_snapshots`` out of range.
@@ -304,8 +322,12 @@ def train_dqn(
     env = Monitor(make_env())
     env.reset(seed=seed)
     env.action_space.seed(seed)
-    model = DQN("MlpPolicy", env, seed=seed, verbose=0, **params.sb3_kwargs())
     total = params.total_timesteps
+    if resume_from is None:
+        model = DQN("MlpPolicy", env, seed=seed, verbose=0, **params.sb3_kwargs())
+    else:
+        model = _resume(DQN, resume_from, env, seed)
+    done_before = int(model.num_timesteps)
     stats = EpisodeStats()
 
     def snapshot() -> TrainingProgress:
@@ -330,7 +352,21 @@ def train_dqn(
     stop = StopOnRequest(should_stop, progress_interval_s) if should_stop is not None else None
     if stop is not None:
         callbacks.append(stop)
-    model.learn(total_timesteps=total, callback=CallbackList(callbacks), progress_bar=False)
+    if checkpoint_dir is not None and on_checkpoint is not None and checkpoint_interval_s > 0:
+        from tcfpp_core.learning.callbacks import SaveCheckpoints
+
+        callbacks.append(
+            SaveCheckpoints(
+                checkpoint_dir, checkpoint_interval_s, on_checkpoint, max_checkpoint_buffer_bytes
+            )
+        )
+    # Resuming: SB3 counts the budget on top of the steps done (reset_num_timesteps=False).
+    model.learn(
+        total_timesteps=max(0, total - done_before),
+        callback=CallbackList(callbacks),
+        progress_bar=False,
+        reset_num_timesteps=resume_from is None,
+    )
     final = snapshot()
     if progress is not None:
         progress(final)
@@ -351,3 +387,18 @@ def train_dqn(
         evaluations=snaps.evaluations if snaps is not None else 0,
         env_params=env_params,
     )
+
+
+def _resume(dqn_cls: Any, checkpoint: Checkpoint, env: Any, seed: int) -> Any:
+    """The model of ``checkpoint`` on ``env``, its replay buffer restored if it was saved."""
+    from stable_baselines3.common.utils import set_random_seed
+
+    model = dqn_cls.load(checkpoint.model_path, env=env, device="cpu")
+    if checkpoint.buffer_path is not None:
+        model.load_replay_buffer(checkpoint.buffer_path)
+    # Fresh random streams for the rest of the run, and a fresh episode on the new env.
+    set_random_seed(seed + checkpoint.timesteps)
+    model.set_random_seed(seed + checkpoint.timesteps)
+    env.reset(seed=seed + checkpoint.timesteps)
+    model._last_obs = None
+    return model
