@@ -40,6 +40,12 @@ class ApiSettings(ServiceSettings):
     host: str = Field(default="127.0.0.1", description="Address the API listens on.")
     port: int = Field(default=8000, ge=0, le=65535, description="Port the API listens on.")
     api_workers: int = Field(default=1, ge=1, description="uvicorn worker processes.")
+    embedded_redis_maxmemory_mb: int = Field(
+        default=1024,
+        ge=16,
+        description="Embedded mode: memory limit of the private Redis (noeviction: a full "
+        "Redis refuses writes with 503 and drops nothing) [MiB].",
+    )
     data_dir: str | None = Field(
         default=None,
         description="Embedded mode: directory of the private Redis's append-only file "

@@ -1,0 +1,167 @@
+"""Bounded training: limits at submission, the policy quota, cancellation that always lands.
+
+A real Redis and a real Celery worker process; the attacks are the ones that used to take
+a worker (or the store) down: a million gradient steps per update, a network of eight
+layers of 1,024, one tenant filling the store with policies.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+from service_helpers import TINY_PROBLEM, tiny_training, wait_for
+
+from services.errors import QuotaExceeded
+from services.jobs import estimated_policy_bytes
+from tcfpp_core.learning.params import DQNParams
+
+pytestmark = pytest.mark.service
+
+
+def _submit(client: Any, training: dict[str, Any]) -> Any:
+    return client.post("/v1/training-jobs", json={"problem": TINY_PROBLEM, "training": training})
+
+
+def _field(r: Any) -> str:
+    assert r.headers["content-type"] == "application/problem+json", r.text
+    errors = r.json()["errors"]
+    assert len(errors) == 1, errors
+    return str(errors[0]["field"])
+
+
+@pytest.mark.parametrize(
+    ("training", "field", "words"),
+    [
+        ({"gradient_steps": 1_000_000}, "training.gradient_steps", "at most 64"),
+        ({"net_arch": [1024] * 8}, "training.net_arch", "7354371 parameters"),
+        ({"net_arch": [600, 600]}, "training.net_arch", "at most 300000"),
+        ({"batch_size": 2048, "buffer_size": 10_000}, "training.batch_size", "at most 1024"),
+        ({"learning_starts": 3001}, "training.learning_starts", "total_timesteps"),
+        ({"train_freq": 3001}, "training.train_freq", "total_timesteps"),
+        (
+            {"total_timesteps": 1_000_000, "gradient_steps": 64, "train_freq": 1},
+            "training.gradient_steps",
+            "64000000 gradient steps",
+        ),
+    ],
+)
+def test_expensive_hyper_parameters_get_422_naming_the_field(
+    client: Any, training: dict[str, Any], field: str, words: str
+) -> None:
+    t0 = time.monotonic()
+    r = _submit(client, {**tiny_training(3000), "learning_starts": 0, **training})
+    assert time.monotonic() - t0 < 5.0  # nothing is planned or trained for a refusal
+    assert r.status_code == 422, r.text
+    assert _field(r) == field
+    assert words in r.json()["detail"]
+
+
+def test_parameter_count_is_that_of_the_q_network() -> None:
+    # (3 -> 256 -> 256 -> 3), weights and biases, counted by hand.
+    assert DQNParams().q_network_parameters() == 3 * 256 + 256 + 256 * 256 + 256 + 256 * 3 + 3
+    p = DQNParams(total_timesteps=1000, learning_starts=100, train_freq=4, gradient_steps=2)
+    assert p.gradient_updates() == 225 * 2  # ceil(900 / 4) updates of 2 steps
+
+
+def test_the_paper_settings_are_within_the_limits(client: Any) -> None:
+    r = _submit(client, {"total_timesteps": 300_000, "seed": 0})
+    assert r.status_code == 202, r.text
+    assert client.delete(f"/v1/training-jobs/{r.json()['id']}").status_code == 200
+
+
+def test_policy_quota_at_submission_and_at_store_time(
+    make_client: Any, worker: Any, ctx: Any
+) -> None:
+    # A quota smaller than this network's policy: refused at once, nothing queued.
+    tiny = make_client(api_keys="quota-a", policy_quota_bytes=10_000)
+    auth = {"Authorization": "Bearer quota-a"}
+    body = {"problem": TINY_PROBLEM, "training": tiny_training(1500)}
+    r = tiny.post("/v1/training-jobs", json=body, headers=auth)
+    assert r.status_code == 507, r.text
+    assert r.json()["type"].endswith("storage-quota-exceeded")
+    assert _field(r) == "policy_quota_bytes"
+    assert tiny.get("/v1/training-jobs", headers=auth).json()["items"] == []
+
+    # One policy stored; a quota just above it refuses a second job until it is deleted.
+    roomy = make_client(api_keys="quota-a")
+    job = roomy.post("/v1/training-jobs", json=body, headers=auth).json()
+    final = wait_for(
+        roomy, job["id"], lambda j: j["status"] not in ("queued", "running"), headers=auth
+    )
+    assert final["status"] == "succeeded", final["error"]
+    size = final["result"]["policy_size_bytes"]
+    pid = final["result"]["policy_id"]
+    tenant = "t_" + roomy.app.state.key_digests[0][:32]
+    assert ctx.policies.used_bytes(tenant) == size
+
+    estimate = estimated_policy_bytes(DQNParams.from_dict(tiny_training(1500), ignore={"seed"}))
+    assert estimate > size  # an upper estimate
+    tight = make_client(api_keys="quota-a", policy_quota_bytes=size + estimate - 1)
+    r = tight.post("/v1/training-jobs", json=body, headers=auth)
+    assert r.status_code == 507, r.text
+    assert tight.delete(f"/v1/policies/{pid}", headers=auth).status_code == 204
+    assert tight.get(f"/v1/policies/{pid}", headers=auth).status_code == 404
+    assert ctx.policies.used_bytes(tenant) == 0
+    r = tight.post("/v1/training-jobs", json=body, headers=auth)
+    assert r.status_code == 202, r.text
+    tight.delete(f"/v1/training-jobs/{r.json()['id']}", headers=auth)
+
+    # At store time the quota is checked again, atomically: a write past it stores nothing.
+    with pytest.raises(QuotaExceeded):
+        ctx.policies.put(
+            policy_id="pol_quota_probe",
+            tenant=tenant,
+            job_id="job_quota_probe",
+            data=b"x" * 5000,
+            metadata={},
+            quota_bytes=4000,
+        )
+    assert ctx.policies.used_bytes(tenant) == 0
+    with pytest.raises(Exception, match="no policy"):
+        ctx.policies.info("pol_quota_probe", None)
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / "stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                out.append(int(entry.name))
+    return out
+
+
+def test_cancel_stops_a_job_stuck_in_one_huge_update_within_seconds(
+    make_client: Any, worker: Any, ctx: Any
+) -> None:
+    # An operator who raised the limits lets in the old attack: one update of a million
+    # gradient steps, during which no callback runs. Cancelling must still stop it.
+    client = make_client(max_gradient_steps=10**6, max_gradient_updates=10**12)
+    training = {**tiny_training(200_000), "learning_starts": 50, "gradient_steps": 10**6}
+    r = _submit(client, training)
+    assert r.status_code == 202, r.text
+    job_id = r.json()["id"]
+    wait_for(client, job_id, lambda j: j["status"] == "running", timeout_s=60)
+    holder_pid = int(ctx.jobs.holder_of(job_id).rsplit(":", 1)[1])
+    time.sleep(4.0)  # well into the first update
+    assert len(_children(holder_pid)) == 1  # the training process
+    stuck = client.get(f"/v1/training-jobs/{job_id}").json()["progress"]["timesteps"]
+    assert stuck < 200
+
+    t0 = time.monotonic()
+    assert client.delete(f"/v1/training-jobs/{job_id}").status_code == 200
+    final = wait_for(client, job_id, lambda j: j["status"] != "running", timeout_s=30)
+    took = time.monotonic() - t0
+    assert final["status"] == "cancelled"
+    assert took < 8.0, took  # heartbeat (0.5 s here) + SIGTERM grace (1.5 s) + polling
+    assert _children(holder_pid) == []  # the training process is gone
+    # The worker is free again: a small job runs to the end.
+    again = _submit(client, tiny_training(1000)).json()
+    done = wait_for(client, again["id"], lambda j: j["status"] not in ("queued", "running"))
+    assert done["status"] == "succeeded", done["error"]
