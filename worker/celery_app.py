@@ -11,7 +11,11 @@ Settings and why (see ``docs/service.md``):
 * ``visibility_timeout`` above the longest allowed training: an unacknowledged message
   older than this is handed to another worker, which must not happen to a live job;
 * soft and hard time limits per message, from the job's budget;
-* no result backend: job state lives in our own records (``services.job_store``).
+* no result backend: job state lives in our own records (``services.job_store``);
+* task events on (``worker_send_task_events``, ``task_send_sent_event``): monitors such as
+  Flower see every message sent, received, started, succeeded, failed or retried. Events
+  go to their own fanout exchange with a short expiry, nothing waits on them, and job
+  progress does not travel as events (it is in the job record).
 """
 
 from __future__ import annotations
@@ -55,7 +59,10 @@ def make_celery(settings: ServiceSettings, **worker_conf: Any) -> Celery:
         task_track_started=False,
         worker_prefetch_multiplier=1,
         worker_cancel_long_running_tasks_on_connection_loss=True,
-        worker_send_task_events=False,
+        worker_send_task_events=True,
+        task_send_sent_event=True,
+        event_queue_expires=60.0,
+        event_queue_ttl=5.0,
         worker_hijack_root_logger=False,
         worker_redirect_stdouts=False,
         **worker_conf,

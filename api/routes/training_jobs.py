@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+import json
+from collections.abc import AsyncIterator
 from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Depends, Header, Query, Response
+from sse_starlette import EventSourceResponse, ServerSentEvent
 
 from api.deps import Ctx, Dispatch, Settings, Tenant, require_json
 from api.links import with_job_links
 from api.schemas import TrainingJobIn, TrainingJobList, TrainingJobOut
 from services import jobs
+from services.job_events import JobEvent, async_redis, job_events
+from services.keys import Keys
 
 router = APIRouter(prefix="/v1/training-jobs", tags=["training jobs"])
 
@@ -71,3 +76,50 @@ def get_job(job_id: str, ctx: Ctx, tenant: Tenant) -> dict[str, Any]:
 def cancel_job(job_id: str, ctx: Ctx, tenant: Tenant) -> dict[str, Any]:
     """A queued job ends cancelled at once; a running one stops at its next progress check."""
     return with_job_links(jobs.cancel_job(ctx, tenant=tenant, job_id=job_id))
+
+
+_EVENTS_DOC = """Server-Sent Events (``text/event-stream``) of one job until it finishes.
+
+Events: ``state`` (``{id, status, attempts, cancel_requested}``, on every status change),
+``progress`` (the job's ``progress`` object: ``timesteps``, ``episodes``,
+``goal_reached_rate``, ``eta_s``, ``stage``, ...), and last ``result``: the whole job, as
+``GET /v1/training-jobs/{id}`` returns it; then the stream ends. ``gone`` ends it if the
+record expires. A comment line is sent every 15 s to keep proxies from closing an idle
+stream. 404 (problem+json) for an unknown job, before the stream starts."""
+
+
+def _sse(ev: JobEvent, seq: int) -> ServerSentEvent:
+    data = with_job_links(ev.data) if ev.event == "result" else ev.data
+    return ServerSentEvent(data=json.dumps(data, allow_nan=False), event=ev.event, id=str(seq))
+
+
+@router.get(
+    "/{job_id}/events",
+    response_class=EventSourceResponse,
+    responses={200: {"content": {"text/event-stream": {}}, "description": "the event stream"}},
+    summary="Stream a training job's progress",
+    description=_EVENTS_DOC,
+)
+async def stream_job_events(job_id: str, ctx: Ctx, tenant: Tenant) -> EventSourceResponse:
+    # An async route: a watcher is a coroutine polling Redis with an asyncio client (its
+    # own connection, closed with the stream), never a thread held for the stream's life.
+    client = async_redis(ctx.settings.redis_url or "")
+    events = job_events(client, Keys(ctx.settings.key_prefix), tenant=tenant, job_id=job_id)
+    try:
+        first = await anext(events)  # NotFound here is still an ordinary 404
+    except BaseException:
+        await client.aclose()
+        raise
+
+    async def stream() -> AsyncIterator[ServerSentEvent]:
+        try:
+            seq = 0
+            yield _sse(first, seq)
+            async for ev in events:
+                seq += 1
+                yield _sse(ev, seq)
+        finally:
+            await events.aclose()
+            await client.aclose()
+
+    return EventSourceResponse(stream(), ping=15)
