@@ -14,6 +14,7 @@ from api.deps import get_tenant
 from api.errors import install_error_handlers
 from api.middleware import BodyLimitMiddleware, MetricsMiddleware
 from api.routes import (
+    console,
     evaluations,
     health,
     maps,
@@ -97,6 +98,8 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
     for module in (maps, reference_paths, evaluations, training_jobs, policies, missions):
         app.include_router(module.router, dependencies=auth)
     app.include_router(health.router)
+    app.include_router(console.router)
+    app.mount("/console", console.static_files(), name="console")
     # Outermost first: metrics see every answer, including a 413 from the body limit.
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
     app.add_middleware(MetricsMiddleware, requests=requests, latency=latency)

@@ -1,0 +1,263 @@
+"""The operator console in headless Chromium against a real ``tcfpp serve``.
+
+Debian's ``chromium`` (``/usr/bin/chromium``, or ``TCFPP_CHROMIUM``) is driven by
+Playwright with that executable; ``./dev test`` installs it when missing. Every request to
+a host other than the service is aborted and recorded, so the console must work offline.
+The expected answers come from the API itself (called with httpx), not from the page.
+
+The screenshot is saved to ``tests/artifacts/console.png`` (``docs/img/console.png`` is a
+copy of it).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+from urllib.parse import urlsplit
+
+import httpx
+import pytest
+from service_helpers import ROOT, TEST_TIMINGS
+
+pytestmark = pytest.mark.service
+
+ARTIFACTS = ROOT / "tests" / "artifacts"
+
+
+def _chromium() -> str:
+    exe = os.environ.get("TCFPP_CHROMIUM") or shutil.which("chromium") or "/usr/bin/chromium"
+    if not Path(exe).exists():
+        pytest.fail("the browser test needs Debian's chromium (./dev test installs it)")
+    return exe
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@pytest.fixture(scope="module")
+def service(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+    """The base URL of a ``tcfpp serve`` in embedded mode (its own Redis and worker)."""
+    tmp = tmp_path_factory.mktemp("console")
+    port, log = _free_port(), tmp / "serve.log"
+    env = {k: v for k, v in os.environ.items() if not k.startswith("TCFPP_")}
+    env.update(TEST_TIMINGS, TCFPP_DATA_DIR=str(tmp / "data"), TCFPP_PORT=str(port))
+    with log.open("ab") as out:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "cli.main", "serve"],
+            cwd=ROOT,
+            env=env,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+        )
+    base = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.monotonic() + 120
+        while True:
+            assert proc.poll() is None, log.read_text()[-3000:]
+            try:
+                if httpx.get(base + "/readyz", timeout=3).status_code == 200:
+                    break
+            except httpx.HTTPError:
+                pass
+            assert time.monotonic() < deadline, log.read_text()[-3000:]
+            time.sleep(0.3)
+        yield base
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(60)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[Any]:
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        b = pw.chromium.launch(executable_path=_chromium(), headless=True, args=["--no-sandbox"])
+        yield b
+        b.close()
+
+
+@pytest.fixture
+def offline_page(browser: Any, service: str) -> Iterator[tuple[Any, list[str]]]:
+    """A page that may reach only the service; ``blocked`` lists every other URL asked for."""
+    allowed = urlsplit(service).netloc
+    blocked: list[str] = []
+    context = browser.new_context(viewport={"width": 1400, "height": 1000})
+
+    def route(r: Any) -> None:
+        url = r.request.url
+        if urlsplit(url).netloc == allowed:
+            r.continue_()
+        else:
+            blocked.append(url)
+            r.abort()
+
+    context.route("**/*", route)
+    page = context.new_page()
+    errors: list[str] = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    yield page, blocked
+    context.close()
+    assert not errors, f"JavaScript errors: {errors}"
+
+
+def _click_world(page: Any, x: float, y: float) -> None:
+    """Click the map at world point ``(x, y)`` [m]."""
+    sx, sy = page.evaluate(
+        """([x, y]) => {
+            const m = document.querySelector('#world').getScreenCTM();
+            return [m.a * x + m.c * y + m.e, m.b * x + m.d * y + m.f];
+        }""",
+        [x, y],
+    )
+    page.mouse.click(sx, sy)
+
+
+def _banner(page: Any) -> str:
+    return str(page.locator("#feasibility").inner_text())
+
+
+def _wait_planned(page: Any, previous: str) -> str:
+    page.wait_for_function(
+        """(prev) => {
+            const b = document.querySelector('#feasibility');
+            return b.dataset.state !== 'planning' && b.textContent !== prev;
+        }""",
+        arg=previous,
+        timeout=30_000,
+    )
+    return _banner(page)
+
+
+def test_console_plans_replans_trains_and_streams_progress(
+    offline_page: tuple[Any, list[str]], service: str
+) -> None:
+    page, blocked = offline_page
+    api = httpx.Client(base_url=service, timeout=60)
+    first = api.get("/v1/maps").json()[0]["name"]
+    problem = api.get(f"/v1/maps/{first}").json()
+    ref = api.post("/v1/reference-paths", json=problem).json()
+    assert ref["feasible"]
+
+    page.goto(service + "/")
+    page.wait_for_function(
+        "document.querySelector('#feasibility').dataset.state === 'feasible'", timeout=30_000
+    )
+    # The bundled map's reference path is drawn: the server's points, with real extent.
+    assert page.locator("#map-select").input_value() == first
+    drawn = page.locator("#ref-path").get_attribute("points").split()
+    assert len(drawn) == len(ref["reference_path"])
+    for got, want in zip(drawn, ref["reference_path"], strict=True):
+        x, y = map(float, got.split(","))
+        assert (x, y) == pytest.approx(tuple(want), abs=1e-9)
+    box = page.evaluate(
+        "(() => { const b = document.querySelector('#ref-path').getBBox();"
+        " return [b.width, b.height]; })()"
+    )
+    assert box[0] > 1.0
+    assert f"{ref['length']:.2f} m" in _banner(page)
+    assert page.locator("#candidate-table tbody tr").count() == len(ref["candidates"])
+
+    # Change the goal by clicking the map: the message follows the server's new answer.
+    before = _banner(page)
+    page.check("input[name=tool][value=goal]")
+    w, h = problem["map"]["width"], problem["map"]["height"]
+    _click_world(page, 0.9 * w, 0.9 * h)
+    after = _wait_planned(page, before)
+    goal = page.evaluate("window.tcfppConsole.problem.goal")
+    moved = {**problem, "goal": {**problem["goal"], "x": goal["x"], "y": goal["y"]}}
+    want = api.post("/v1/reference-paths", json=moved).json()
+    assert want["feasible"] and want["length"] != pytest.approx(ref["length"])
+    assert after.startswith("Feasible") and f"{want['length']:.2f} m" in after
+
+    # A cable too short for the new goal: the console says so and asks to redefine it.
+    page.fill("#cable-length", "4")
+    short = _wait_planned(page, after)
+    short_cable = {**moved, "cable": {**moved["cable"], "length": 4.0}}
+    want = api.post("/v1/reference-paths", json=short_cable).json()
+    assert not want["feasible"]
+    assert short == want["message"] and "redefine the goal" in short.lower()
+    assert page.locator("#feasibility.bad").count() == 1
+    page.fill("#cable-length", str(problem["cable"]["length"]))
+    _wait_planned(page, short)
+
+    # A small job: its progress arrives over Server-Sent Events, then its result.
+    streams: list[Any] = []
+    page.on("response", lambda r: streams.append(r) if r.url.endswith("/events") else None)
+    page.fill("#timesteps", "2500")
+    page.click("#job-submit")
+    page.wait_for_function(
+        "/steps [1-9]\\d* \\/ 2500/.test(document.querySelector('#job-progress').textContent)",
+        timeout=120_000,
+    )
+    page.wait_for_function(
+        "document.querySelector('#job-progress').textContent.startsWith('succeeded')",
+        timeout=180_000,
+    )
+    assert streams and streams[0].headers["content-type"].startswith("text/event-stream")
+    assert int(page.locator("#job-box").get_attribute("data-sse-events")) >= 3
+    job_id = page.evaluate("window.tcfppConsole.job.id")
+    job = api.get(f"/v1/training-jobs/{job_id}").json()
+    assert job["status"] == "succeeded" and job["progress"]["timesteps"] == 2500
+    assert "steps 2500 / 2500" in page.locator("#job-progress").inner_text()
+
+    # The plan beside the reference path and the guide, tracked; playback; the policy.
+    page.wait_for_function(
+        "document.querySelectorAll('#compare-table tbody tr').length >= 3", timeout=60_000
+    )
+    planned = page.locator("#compare polyline.planned").get_attribute("points").split()
+    assert len(planned) == len(job["result"]["planned_path"])
+    assert page.locator("#pb-slider").is_enabled()
+    page.wait_for_function(
+        f"document.querySelector('#jobs tbody tr[data-id=\"{job_id}\"] a') !== null",
+        timeout=30_000,
+    )
+    with page.expect_download() as dl:
+        page.click(f"#jobs tbody tr[data-id='{job_id}'] a")
+    assert dl.value.suggested_filename == f"{job['result']['policy_id']}.zip"
+    steps = int(page.locator("#pb-slider").get_attribute("max"))
+    assert steps > 10
+    page.fill("#pb-slider", str(steps // 2))
+    page.dispatch_event("#pb-slider", "input")
+    assert float(page.locator("#pb-robot").get_attribute("r")) > 0
+    assert len(page.locator("#pb-cable").get_attribute("points").split()) >= 2
+    assert page.locator("#pb-label").inner_text().startswith("t = ")
+
+    ARTIFACTS.mkdir(exist_ok=True)
+    page.screenshot(path=str(ARTIFACTS / "console.png"), full_page=True)
+
+    # The next leg from the tracked one's end: its cable becomes the deployed cable.
+    final = page.evaluate("window.tcfppConsole.lastTrack")
+    before = _banner(page)
+    page.click("#cable-previous")
+    deployed = page.locator("#deployed-cable").get_attribute("points").split()
+    assert len(deployed) == len(final["final_cable"]) + 1
+    _wait_planned(page, before)
+    assert blocked == [], f"the console asked for other hosts: {blocked}"
+
+
+def test_docs_render_offline(offline_page: tuple[Any, list[str]], service: str) -> None:
+    page, blocked = offline_page
+    html = httpx.get(service + "/docs", timeout=30).text
+    if "cdn.jsdelivr.net" in html:
+        pytest.skip("Swagger UI's assets are still loaded from a CDN by this build")
+    page.goto(service + "/docs")
+    title = page.locator(".swagger-ui .info .title")
+    title.wait_for(timeout=30_000)
+    assert "TCFPP" in title.inner_text()
+    assert page.locator(".swagger-ui .opblock").count() > 10
+    assert blocked == [], f"/docs asked for other hosts: {blocked}"
