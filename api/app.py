@@ -14,6 +14,7 @@ from api.deps import get_tenant
 from api.errors import install_error_handlers
 from api.middleware import BodyLimitMiddleware, MetricsMiddleware
 from api.routes import (
+    docs,
     evaluations,
     health,
     maps,
@@ -70,6 +71,8 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
         version="1.0.0",
         description="Tangle- and contact-free path planning for tethered mobile robots: "
         "reference paths, path evaluation, DQN training jobs, trained policies and missions.",
+        docs_url=None,
+        redoc_url=None,
     )
     app.state.settings = settings
     app.state.ctx = ctx
@@ -97,6 +100,7 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
     for module in (maps, reference_paths, evaluations, training_jobs, policies, missions):
         app.include_router(module.router, dependencies=auth)
     app.include_router(health.router)
+    docs.install_docs(app)
     # Outermost first: metrics see every answer, including a 413 from the body limit.
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
     app.add_middleware(MetricsMiddleware, requests=requests, latency=latency)
