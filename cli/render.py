@@ -1,12 +1,13 @@
 """``tcfpp render PROBLEM.json [--path PATH.json] [--trace TRACE.json] --out fig.png``.
 
 Draws the map, the obstacles with their ids and h-signature rays, start, goal, base and
-the current cable; with ``--path`` a path (``{"path": [[x, y], ...]}``, or the output of
-``tcfpp reference-path``, whose ``reference_path`` is used; repeat ``--path`` to compare
-several, as the paper's Fig. 5 D); with ``--trace`` the tracked
-path and robot + cable snapshots from ``tcfpp simulate --trace``. ``PROBLEM`` may also
-be the name of a bundled map (``tcfpp render dots-1 --out dots-1.png``). Prints
-``{"out": ..., "width": ..., "height": ...}`` on success.
+the current cable; with ``--path`` a path file: ``{"path": [[x, y], ...]}``, or any answer
+of the service or the CLI that carries a path (a reference path, a training job or its
+result, a rollout: :func:`tcfpp_core.sim.paths.path_from_document`); repeat ``--path`` to
+compare several, as the paper's Fig. 5 D; with ``--trace`` the tracked path and robot +
+cable snapshots from ``tcfpp simulate --trace`` (or an evaluation answer with its
+trace). ``PROBLEM`` may also be the name of a bundled map (``tcfpp render dots-1 --out
+dots-1.png``). Prints ``{"out": ..., "width": ..., "height": ...}`` on success.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:  # the problem model imports shapely; keep it off the parser's path
     from tcfpp_core._types import Polyline
     from tcfpp_core.problem import Problem
+    from tcfpp_core.viz import TraceView
 
 __all__ = ["add_arguments", "run"]
 
@@ -37,7 +39,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--path",
         action="append",
         default=[],
-        help='path JSON file {"path": [[x, y], ...]} (or reference-path output); repeat to '
+        help='path JSON file {"path": [[x, y], ...]} (or a reference path, job or rollout '
+        "answer); repeat to "
         "compare paths (first red, then green, blue, ...; legend from the file's "
         '"label" or "method", else its name)',
     )
@@ -54,36 +57,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _read_path(file: str, problem: Problem) -> tuple[str, Polyline]:
-    """The label and path of a path file, or of a ``tcfpp reference-path`` output."""
+    """The label and path of a path file (any document the service returns with a path)."""
     from cli._io import read_json
-    from tcfpp_core.exceptions import InvalidPath
-    from tcfpp_core.sim.paths import validate_path
+    from tcfpp_core.sim.paths import path_from_document
 
-    data = read_json(file, "path")
-    if not isinstance(data, dict):
-        raise InvalidPath('the path file must be a JSON object {"path": [[x, y], ...]}', "path")
-    key = "path" if "path" in data else "reference_path" if "reference_path" in data else None
-    if key is None:
-        raise InvalidPath("missing required field", "path")
-    if data[key] is None:
-        raise InvalidPath("is null (no feasible reference path to draw)", key)
-    label = data.get("label")
-    if not isinstance(label, str) or not label:
-        method = data.get("method")
-        if key == "reference_path":
-            label = f"reference path ({method})" if isinstance(method, str) else "reference path"
-        elif isinstance(method, str) and method:
-            label = method
-        else:
-            label = Path(file).stem if file != "-" else "path"
-    return label, validate_path(data[key], problem.map, key)
+    name = Path(file).stem if file != "-" else "path"
+    return path_from_document(read_json(file, "path"), problem.map, name=name)
+
+
+def _read_trace(file: str) -> TraceView:
+    """A trace file (``tcfpp simulate --trace``), or an evaluation answer with its trace."""
+    from cli._io import read_json
+    from tcfpp_core.viz import trace_from_dict
+
+    data = read_json(file, "trace")
+    if isinstance(data, dict) and isinstance(data.get("trace"), dict) and "metrics" in data:
+        return trace_from_dict(data["trace"])
+    return trace_from_dict(data)
 
 
 def run(args: argparse.Namespace) -> int:
     """Render the picture; returns the exit code."""
-    from cli._io import print_json, read_json, read_problem
+    from cli._io import print_json, read_problem
     from tcfpp_core.maps import list_maps, load_problem
-    from tcfpp_core.viz import RenderOptions, render_png, trace_from_dict
+    from tcfpp_core.viz import RenderOptions, render_png
 
     names = {m.name for m in list_maps()}
     if args.problem in names and not Path(args.problem).exists():
@@ -98,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
         title=args.title,
     )
     paths = [_read_path(f, problem) for f in args.path]
-    trace = trace_from_dict(read_json(args.trace, "trace")) if args.trace else None
+    trace = _read_trace(args.trace) if args.trace else None
     out = Path(args.out)
     if out.parent and not out.parent.is_dir():
         raise FileNotFoundError(2, "No such directory", str(out.parent))

@@ -19,7 +19,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Register the command's arguments."""
     parser.add_argument("problem", metavar="PROBLEM.json", help="problem file ('-' = stdin)")
     parser.add_argument(
-        "--path", required=True, metavar="PATH.json", help='path file {"path": [[x, y], ...]}'
+        "--path",
+        required=True,
+        metavar="PATH.json",
+        help='path file {"path": [[x, y], ...]} or a reference path, job or rollout answer',
     )
     parser.add_argument("--trace", metavar="TRACE.json", help="also write the per-step trace")
     parser.add_argument(
@@ -30,16 +33,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the simulation; 0 on success (errors are mapped to exit 2 by ``cli.main``)."""
     from cli._io import print_json, read_json, read_problem
-    from tcfpp_core.exceptions import InvalidPath
     from tcfpp_core.sim.evaluate import evaluate_path
     from tcfpp_core.sim.params import sim_params_from_dict
+    from tcfpp_core.sim.paths import path_from_document
 
     problem = read_problem(args.problem)
-    data = read_json(args.path, "path")
-    if not isinstance(data, dict) or "path" not in data:
-        raise InvalidPath('the path file must be an object {"path": [[x, y], ...]}', "path")
+    _, path = path_from_document(read_json(args.path, "path"), problem.map)
     params = sim_params_from_dict(read_json(args.params, "params") if args.params else None)
-    evaluation = evaluate_path(problem, data["path"], params, record_trace=bool(args.trace))
+    evaluation = evaluate_path(problem, path, params, record_trace=bool(args.trace))
     if args.trace:
         Path(args.trace).write_text(json.dumps(evaluation.trace, allow_nan=False), encoding="utf-8")
     print_json(evaluation.metrics.to_dict())

@@ -4,14 +4,20 @@ and none of these requests stores anything)."""
 
 from __future__ import annotations
 
+import io
+import itertools
 import re
+import xml.etree.ElementTree as ET
 from typing import Any
 
+import numpy as np
 import pytest
 from fastapi.testclient import TestClient
+from PIL import Image
 
 from api.app import create_app
 from api.settings import ApiSettings
+from tcfpp_core.maps import load_map_dict
 
 
 def _client(**overrides: Any) -> TestClient:
@@ -40,3 +46,150 @@ def test_docs_pages_load_every_asset_from_the_service_itself(client: TestClient,
         asset = client.get(url)
         assert asset.status_code == 200, url
         assert len(asset.content) > 1000, url  # a real bundle, not a stub
+
+
+# ---------------------------------------------------------------------------------------
+# Pictures
+# ---------------------------------------------------------------------------------------
+
+
+def _pixels(png: bytes) -> np.ndarray:
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+
+
+def _world_to_pixel(img: np.ndarray, problem: dict[str, Any]) -> Any:
+    """The world → pixel map, found in the picture itself: the bounding box of the
+    obstacles' grey fill is the bounding box of the obstacles' rectangles."""
+    grey = (np.abs(img - 115) <= 6).all(axis=2)
+    # rows and columns crossing an obstacle's fill; anti-aliased text has a few such pixels
+    rows = np.nonzero(grey.sum(axis=1) >= 20)[0]
+    cols = np.nonzero(grey.sum(axis=0) >= 20)[0]
+    obstacles = problem["map"]["obstacles"]
+    x0 = min(o["min"][0] for o in obstacles)
+    x1 = max(o["max"][0] for o in obstacles)
+    y0 = min(o["min"][1] for o in obstacles)
+    y1 = max(o["max"][1] for o in obstacles)
+    c0, c1, r0, r1 = cols.min(), cols.max(), rows.min(), rows.max()
+
+    def to_px(x: float, y: float) -> tuple[float, float]:
+        col = c0 + (x - x0) / (x1 - x0) * (c1 - c0)
+        row = r1 - (y - y0) / (y1 - y0) * (r1 - r0)  # image rows grow downwards
+        return row, col
+
+    return to_px, (r0, r1, c0, c1)
+
+
+def _red(img: np.ndarray) -> np.ndarray:
+    return (img[..., 0] > 200) & (img[..., 1] < 70) & (img[..., 2] < 70)
+
+
+def _dense(path: list[list[float]], step: float = 0.1) -> list[tuple[float, float]]:
+    out = []
+    for (ax, ay), (bx, by) in itertools.pairwise(path):
+        n = max(1, int(np.hypot(bx - ax, by - ay) / step))
+        out += [(ax + (bx - ax) * i / n, ay + (by - ay) * i / n) for i in range(n)]
+    return [*out, tuple(path[-1])]  # type: ignore[list-item]
+
+
+def test_accept_png_on_a_reference_path_draws_that_path(client: TestClient) -> None:
+    problem = load_map_dict("dots-1")
+    answer = client.post("/v1/reference-paths", json=problem).json()
+    ref = answer["reference_path"]
+    r = client.post("/v1/reference-paths", json=problem, headers={"Accept": "image/png"})
+    assert r.status_code == 200 and r.headers["content-type"] == "image/png"
+    img = _pixels(r.content)
+    # the same problem without a path: what the picture adds is the path
+    bare = _pixels(client.get("/v1/maps/dots-1", headers={"Accept": "image/png"}).content)
+    assert img.shape == bare.shape
+    to_px, (r0, r1, c0, c1) = _world_to_pixel(bare, problem)
+    new_red = _red(img) & ~_red(bare)
+    # every point along the answer's path is drawn in red within 2 px (but where the start
+    # marker covers it) ...
+    for x, y in _dense(ref):
+        if np.hypot(x - ref[0][0], y - ref[0][1]) < 0.3:
+            continue
+        row, col = to_px(x, y)
+        window = new_red[round(row) - 2 : round(row) + 3, round(col) - 2 : round(col) + 3]
+        assert window.any(), (x, y, row, col)
+    # ... and the red the path added inside the map lies on that path (within 4 px)
+    samples = np.array([to_px(x, y) for x, y in _dense(ref, 0.02)])
+    rows, cols = np.nonzero(new_red)
+    inside = (rows >= r0 - 40) & (rows <= r1 + 40) & (cols >= c0 - 40) & (cols <= c1 + 40)
+    pts = np.stack([rows[inside], cols[inside]], axis=1)
+    assert len(pts) > 200
+    dist = np.sqrt(((pts[:, None, :] - samples[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
+    assert (dist <= 4.0).mean() > 0.97, np.percentile(dist, [50, 90, 99])
+    # a path through the other row would not match: the check can fail
+    other = [[1.5, 7.5], [2.8, 6.4], [12.2, 6.4], [13.5, 7.5]]
+    misses = 0
+    for x, y in _dense(other)[5:-5]:
+        row, col = to_px(x, y)
+        misses += not new_red[
+            round(row) - 2 : round(row) + 3, round(col) - 2 : round(col) + 3
+        ].any()
+    assert misses > 50
+
+
+def test_pictures_are_negotiated_by_query_or_accept(client: TestClient) -> None:
+    problem = load_map_dict("two-bars-1")
+    url = "/v1/reference-paths"
+    svg = client.post(url + "?format=svg", json=problem)
+    assert svg.status_code == 200 and svg.headers["content-type"].startswith("image/svg+xml")
+    root = ET.fromstring(svg.content)
+    assert root.tag.endswith("svg") and len(root.findall(".//{http://www.w3.org/2000/svg}path"))
+    as_svg = client.post(url, json=problem, headers={"Accept": "image/svg+xml"})
+    assert as_svg.headers["content-type"].startswith("image/svg+xml")
+    # the query wins; JSON preferred by q-value; no Accept is JSON
+    assert (
+        client.post(url + "?format=json", json=problem, headers={"Accept": "image/png"})
+        .headers["content-type"]
+        .startswith("application/json")
+    )
+    prefers_json = {"Accept": "image/png;q=0.5, application/json"}
+    assert client.post(url, json=problem, headers=prefers_json).json()["feasible"] is True
+    assert client.post(url, json=problem).json()["feasible"] is True
+    # a bad format is a problem naming the field
+    bad = client.post(url + "?format=gif", json=problem)
+    assert bad.status_code == 422 and bad.json()["errors"][0]["field"] == "format"
+
+
+def test_an_evaluation_picture_shows_the_path_and_its_tracking(client: TestClient) -> None:
+    problem = load_map_dict("dots-1")
+    path = [[1.5, 7.5], [2.8, 6.4], [12.2, 6.4], [13.5, 7.5]]
+    r = client.post(
+        "/v1/evaluations", json={"problem": problem, "path": path}, headers={"Accept": "image/png"}
+    )
+    assert r.status_code == 200 and r.headers["content-type"] == "image/png"
+    img = _pixels(r.content)
+    bare = _pixels(client.get("/v1/maps/dots-1?format=png").content)
+    to_px, _ = _world_to_pixel(bare, problem)
+    new_red = _red(img) & ~_red(bare)
+    # the tracked path (dashed, on top) and the snapshots hide the path in places
+    hits = []
+    for x, y in _dense(path, 0.25)[2:-2]:
+        row, col = to_px(x, y)
+        hits.append(new_red[round(row) - 4 : round(row) + 5, round(col) - 4 : round(col) + 5].any())
+    assert np.mean(hits) > 0.85, np.mean(hits)
+    # the tracked path (blue, dashed) is drawn too
+    blue = (img[..., 2] > 150) & (img[..., 0] < 80) & (img[..., 1] > 90) & (img[..., 1] < 150)
+    assert blue.sum() > blue.size * 0.0005
+
+
+def test_an_infeasible_reference_path_is_pictured_without_a_path(client: TestClient) -> None:
+    problem = load_map_dict("dots-1")
+    problem["cable"]["length"] = 10.0
+    answer = client.post("/v1/reference-paths", json=problem).json()
+    assert answer["feasible"] is False
+    r = client.post("/v1/reference-paths?format=png", json=problem)
+    assert r.status_code == 200
+    img, bare = _pixels(r.content), _pixels(client.get("/v1/maps/dots-1?format=png").content)
+    _, (r0, r1, c0, c1) = _world_to_pixel(bare, problem)
+    added = _red(img) & ~_red(bare)
+    assert not added[r0:r1, c0:c1].any()
+
+
+def test_unknown_map_picture_is_404_problem(client: TestClient) -> None:
+    r = client.get("/v1/maps/nope?format=png")
+    assert r.status_code == 404
+    assert r.headers["content-type"].startswith("application/problem+json")

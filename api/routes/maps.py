@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
-from fastapi import APIRouter, Path
+from fastapi import APIRouter, Path, Request
 
-from services import planning
+from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
+from services import pictures, planning
 from services.errors import NotFound
 from tcfpp_core.exceptions import InvalidOption
 
@@ -19,10 +20,23 @@ def list_maps() -> list[dict[str, Any]]:
     return planning.list_maps()
 
 
-@router.get("/{name}", summary="One bundled map, as a problem")
-def get_map(name: str = Path(max_length=100)) -> dict[str, Any]:
-    """The problem JSON, ready for ``POST /v1/reference-paths``; 404 for an unknown name."""
+@router.get(
+    "/{name}",
+    responses={200: {"content": IMAGE_CONTENT}},
+    summary="One bundled map, as a problem",
+)
+def get_map(
+    request: Request,
+    name: str = Path(max_length=100),
+    format: Literal["json", "png", "svg"] | None = FormatQuery,
+) -> Any:
+    """The problem JSON, ready for ``POST /v1/reference-paths``; or its picture
+    (``Accept: image/png``, ``image/svg+xml`` or ``?format=png|svg``); 404 for an
+    unknown name."""
     try:
+        fmt = wanted_picture(request, format)
+        if fmt is not None:
+            return image_response(pictures.map_picture(name, fmt), fmt)
         return planning.get_map(name)
     except InvalidOption as exc:
         raise NotFound(exc.message, "name") from None

@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Body, Request, Response
 
 from api.deps import Ctx, Tenant, require_json
 from api.links import with_policy_links
+from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
 from api.schemas import PolicyOut, RolloutIn
-from services import policies
+from services import pictures, policies
 
 router = APIRouter(prefix="/v1/policies", tags=["policies"])
 
@@ -40,16 +41,28 @@ def download(policy_id: str, ctx: Ctx, tenant: Tenant) -> Response:
     )
 
 
-@router.post("/{policy_id}/rollout", summary="Replay a policy")
+@router.post(
+    "/{policy_id}/rollout",
+    responses={200: {"content": IMAGE_CONTENT}},
+    summary="Replay a policy",
+)
 def rollout(
     policy_id: str,
     request: Request,
     ctx: Ctx,
     tenant: Tenant,
     body: Annotated[RolloutIn | None, Body()] = None,
-) -> dict[str, Any]:
-    """Greedy rollout of the stored policy: planned path, reached_goal, tracking metrics."""
+    format: Literal["json", "png", "svg"] | None = FormatQuery,
+) -> Any:
+    """Greedy rollout of the stored policy: planned path, reached_goal, tracking metrics;
+    or its picture (``Accept: image/png``, ``image/svg+xml`` or ``?format=png|svg``)."""
     if body is not None:
         require_json(request)
     problem = body.problem.to_core() if body is not None and body.problem else None
+    fmt = wanted_picture(request, format)
+    if fmt is not None:
+        png = pictures.rollout_picture(
+            ctx, tenant=tenant, policy_id=policy_id, problem_data=problem, fmt=fmt
+        )
+        return image_response(png, fmt)
     return policies.rollout_policy(ctx, tenant=tenant, policy_id=policy_id, problem_data=problem)

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Depends, Header, Query, Response
+from fastapi import APIRouter, Depends, Header, Query, Request, Response
 
 from api.deps import Ctx, Dispatch, Settings, Tenant, require_json
 from api.links import with_job_links
+from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
 from api.schemas import TrainingJobIn, TrainingJobList, TrainingJobOut
-from services import jobs
+from services import jobs, pictures
 
 router = APIRouter(prefix="/v1/training-jobs", tags=["training jobs"])
 
@@ -61,9 +62,25 @@ def list_jobs(
     return {**page, "items": [with_job_links(v) for v in page["items"]]}
 
 
-@router.get("/{job_id}", response_model=TrainingJobOut, summary="Get a training job")
-def get_job(job_id: str, ctx: Ctx, tenant: Tenant) -> dict[str, Any]:
-    """Status, progress, reference path, and the result or error once finished."""
+@router.get(
+    "/{job_id}",
+    response_model=TrainingJobOut,
+    responses={200: {"content": IMAGE_CONTENT}},
+    summary="Get a training job",
+)
+def get_job(
+    job_id: str,
+    request: Request,
+    ctx: Ctx,
+    tenant: Tenant,
+    format: Literal["json", "png", "svg"] | None = FormatQuery,
+) -> Any:
+    """Status, progress, reference path, and the result or error once finished; or its
+    picture: the reference path, and the planned path and guide once it succeeded
+    (``Accept: image/png``, ``image/svg+xml`` or ``?format=png|svg``)."""
+    fmt = wanted_picture(request, format)
+    if fmt is not None:
+        return image_response(pictures.job_picture(ctx, tenant=tenant, job_id=job_id, fmt=fmt), fmt)
     return with_job_links(jobs.get_job(ctx, tenant=tenant, job_id=job_id))
 
 

@@ -1,10 +1,18 @@
-"""Path helpers: validation of input paths; their length (L_path, §6.2) and dense
-resampling, from :mod:`tcfpp_core.geometry.polyline`."""
+"""Path helpers: validation of input paths, the one path file format, their length
+(L_path, §6.2) and dense resampling, from :mod:`tcfpp_core.geometry.polyline`.
+
+The path file format is whatever document carries a path, as the service returns it or
+takes it: ``{"path": [[x, y], ...]}`` (the body of an evaluation, a plain path file), the
+answer of a reference path (``reference_path``), the result of a training job or of a
+policy's rollout (``planned_path``), or a whole training job (its ``result``). The CLI's
+``simulate`` and ``render`` read it with :func:`path_from_document`, so anything the API
+returns can be fed back to them as it is.
+"""
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -13,7 +21,17 @@ from tcfpp_core.exceptions import InvalidPath
 from tcfpp_core.geometry.polyline import path_length, resample_polyline
 from tcfpp_core.problem import WorldMap
 
-__all__ = ["path_length", "resample_polyline", "validate_path"]
+__all__ = [
+    "PATH_KEYS",
+    "path_from_document",
+    "path_length",
+    "resample_polyline",
+    "validate_path",
+]
+
+PATH_KEYS = ("path", "planned_path", "reference_path")
+"""The keys a path document may carry its path under, in order of preference (a job's
+result carries both ``planned_path`` and ``reference_path``: the plan is meant)."""
 
 
 def validate_path(path: object, wmap: WorldMap, field: str = "path") -> Polyline:
@@ -49,3 +67,43 @@ def validate_path(path: object, wmap: WorldMap, field: str = "path") -> Polyline
             )
         out.append((x, y))
     return tuple(out)
+
+
+def path_from_document(
+    data: object, wmap: WorldMap, where: str = "path", name: str = "path"
+) -> tuple[str, Polyline]:
+    """The label and the path of a path document (module docstring), validated.
+
+    The label is the document's ``label``; else the reference path's method
+    (``"reference path (default)"``), the plan's source (``"planned path (final)"``), the
+    document's ``method``, else ``name``.
+
+    Raises:
+        InvalidPath: naming the field (``where`` for the document itself, else the key:
+            ``reference_path``, ``result.planned_path[3]``): not an object, no path key, a
+            null path (an infeasible reference path, an unfinished job), or a bad point.
+    """
+    if not isinstance(data, Mapping):
+        raise InvalidPath('must be a JSON object {"path": [[x, y], ...]}', where)
+    doc: Mapping[str, object] = data
+    prefix = ""
+    if not any(k in doc for k in PATH_KEYS) and isinstance(doc.get("result"), Mapping):
+        doc, prefix = doc["result"], "result."  # type: ignore[assignment]
+    key = next((k for k in PATH_KEYS if k in doc), None)
+    if key is None:
+        if "result" in data and data["result"] is None:
+            raise InvalidPath("the job has no result (it has not succeeded)", "result")
+        raise InvalidPath(f"missing required field (one of {list(PATH_KEYS)})", where)
+    field = prefix + key
+    if doc[key] is None:
+        raise InvalidPath("is null (no feasible path to draw)", field)
+    label = doc.get("label")
+    if not isinstance(label, str) or not label:
+        method, source = doc.get("method"), doc.get("plan_source")
+        if key == "reference_path":
+            label = f"reference path ({method})" if isinstance(method, str) else "reference path"
+        elif key == "planned_path":
+            label = f"planned path ({source})" if isinstance(source, str) else "planned path"
+        else:
+            label = method if isinstance(method, str) and method else name
+    return label, validate_path(doc[key], wmap, field)

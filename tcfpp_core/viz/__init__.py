@@ -4,6 +4,20 @@ matplotlib is imported only inside the drawing functions, so importing this pack
 costs nothing and the core stays free of plotting at module level.
 """
 
-from tcfpp_core.viz.render import RenderOptions, TraceView, render_png, trace_from_dict
+from tcfpp_core.viz.render import (
+    IMAGE_FORMATS,
+    RenderOptions,
+    TraceView,
+    render_image,
+    render_png,
+    trace_from_dict,
+)
 
-__all__ = ["RenderOptions", "TraceView", "render_png", "trace_from_dict"]
+__all__ = [
+    "IMAGE_FORMATS",
+    "RenderOptions",
+    "TraceView",
+    "render_image",
+    "render_png",
+    "trace_from_dict",
+]

@@ -15,6 +15,7 @@ global backend switch), so :func:`render_png` is safe in a headless worker and i
 
 from __future__ import annotations
 
+import io
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -30,7 +31,14 @@ if TYPE_CHECKING:  # pragma: no cover - annotations only; matplotlib is imported
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-__all__ = ["RenderOptions", "TraceView", "render_png", "trace_from_dict"]
+__all__ = [
+    "IMAGE_FORMATS",
+    "RenderOptions",
+    "TraceView",
+    "render_image",
+    "render_png",
+    "trace_from_dict",
+]
 
 _PATH_COLOURS = ("red", "tab:green", "royalblue", "darkorange", "darkviolet", "saddlebrown")
 """Colours of the drawn paths: the first (``path``) red like the paper's TCFPP path."""
@@ -230,6 +238,10 @@ def _snapshot_indices(n_steps: int, k: int) -> list[int]:
     return sorted({round(i * (n_steps - 1) / (k - 1)) for i in range(k)})
 
 
+IMAGE_FORMATS = {"png": "image/png", "svg": "image/svg+xml"}
+"""The picture formats and their media types."""
+
+
 def render_png(
     problem: Problem,
     out: str | Path,
@@ -254,6 +266,28 @@ def render_png(
         The path of the written file. The image is exactly ``options.width`` x
         ``options.height`` pixels.
     """
+    target = Path(out)
+    target.write_bytes(render_image(problem, path=path, paths=paths, trace=trace, options=options))
+    return target
+
+
+def render_image(
+    problem: Problem,
+    *,
+    path: Sequence[Point] | None = None,
+    paths: Sequence[tuple[str, Sequence[Point]]] = (),
+    trace: TraceView | None = None,
+    options: RenderOptions = RenderOptions(),
+    fmt: str = "png",
+) -> bytes:
+    """The picture of :func:`render_png` as bytes, in ``fmt`` (a key of
+    :data:`IMAGE_FORMATS`: ``"png"`` or ``"svg"``).
+
+    Raises:
+        InvalidOption: an unknown ``fmt`` (field ``format``).
+    """
+    if fmt not in IMAGE_FORMATS:
+        raise InvalidOption(f"must be one of {sorted(IMAGE_FORMATS)}, got {fmt!r}", "format")
     fig, ax = _new_figure(options)
     fs = _font_size(options)
     # Artists of equal zorder are drawn in the order they are added: keep this order.
@@ -266,7 +300,7 @@ def render_png(
         handles += _draw_tracked_path(ax, trace)
         handles += _draw_snapshots(ax, trace, problem.robot.radius, options.snapshots)
     _frame_axes(ax, problem, options.title, fs)
-    return _legend_and_save(fig, ax, handles, fs, Path(out), options.dpi)
+    return _legend_and_save(fig, ax, handles, fs, fmt, options.dpi)
 
 
 def _new_figure(o: RenderOptions) -> tuple[Figure, Axes]:
@@ -469,9 +503,9 @@ def _frame_axes(ax: Axes, problem: Problem, title: str | None, fs: float) -> Non
 
 
 def _legend_and_save(
-    fig: Figure, ax: Axes, handles: list[Artist], fs: float, target: Path, dpi: int
-) -> Path:
-    """The legend below the axes, then the PNG written to ``target``."""
+    fig: Figure, ax: Axes, handles: list[Artist], fs: float, fmt: str, dpi: int
+) -> bytes:
+    """The legend below the axes, then the picture encoded as ``fmt`` (png or svg)."""
     ax.legend(
         handles=handles,
         loc="upper center",
@@ -481,5 +515,9 @@ def _legend_and_save(
         frameon=False,
     )
     fig.subplots_adjust(left=0.09, right=0.98, top=0.94, bottom=0.2)
-    fig.savefig(target, format="png", dpi=dpi)
-    return target
+    buf = io.BytesIO()
+    # metadata=None-valued keys: no creation date in the file, so a picture is a pure
+    # function of its inputs (same bytes for the same plan)
+    meta = {"Date": None} if fmt == "svg" else {}
+    fig.savefig(buf, format=fmt, dpi=dpi, metadata=meta)
+    return buf.getvalue()
