@@ -16,6 +16,7 @@ from api.errors import install_error_handlers
 from api.middleware import BodyLimitMiddleware, MetricsMiddleware
 from api.routes import (
     console,
+    docs,
     evaluations,
     health,
     maps,
@@ -90,6 +91,8 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
         version="1.0.0",
         description="Tangle- and contact-free path planning for tethered mobile robots: "
         "reference paths, path evaluation, DQN training jobs, trained policies and missions.",
+        docs_url=None,
+        redoc_url=None,
     )
     app.state.settings = settings
     app.state.ctx = ctx
@@ -121,6 +124,7 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
     app.include_router(health.router)
     app.include_router(console.router)
     app.mount("/console", console.static_files(), name="console")
+    docs.install_docs(app)
     # Outermost first: metrics see every answer, including a 413 from the body limit.
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
     app.add_middleware(MetricsMiddleware, requests=requests, latency=latency)
