@@ -449,6 +449,7 @@ def _child_main(wfd: int, parent: int, args: dict[str, Any]) -> None:  # pragma:
         signal.signal(signal.SIGTERM, lambda *_: stop.set())
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGUSR1, signal.SIG_IGN)
+        signal.signal(signal.SIGUSR2, signal.SIG_IGN)
         out = os.fdopen(wfd, "w", encoding="utf-8")
 
         def send(kind: str, data: Any) -> None:

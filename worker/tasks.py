@@ -46,14 +46,21 @@ def _context() -> ServiceContext:
     return _ctx
 
 
-# Set in a pool process when its worker shuts down (SIGUSR1 from the worker's main process):
-# the running job is handed back at once instead of holding the shutdown up.
+# Set in a pool process when its worker shuts down (SIGUSR2 from the worker's main process;
+# billiard keeps SIGUSR1 for the soft time limit): the running job is handed back at once
+# instead of holding the shutdown up.
 _stopping = threading.Event()
+_HAND_BACK_SIGNAL = signal.SIGUSR2
+
+
+def _on_hand_back_signal(*_: Any) -> None:
+    _stopping.set()
 
 
 @app.task(name=TASK_NAME, acks_late=True, reject_on_worker_lost=True)
 def train_policy_task(job_id: str) -> str:
     """Run one delivery of training job ``job_id`` (idempotent: see ``services.training``)."""
+    signal.signal(_HAND_BACK_SIGNAL, _on_hand_back_signal)
     ctx = _context()
     return run_training_job(
         ctx,
@@ -106,7 +113,7 @@ def _limit_threads(**_: Any) -> None:
     import torch
 
     torch.set_num_threads(settings.torch_threads)
-    signal.signal(signal.SIGUSR1, lambda *_: _stopping.set())
+    signal.signal(_HAND_BACK_SIGNAL, _on_hand_back_signal)
 
 
 def _pool_pids() -> list[int]:
@@ -159,4 +166,4 @@ def _stop_reaper(**_: Any) -> None:
     _reaper_stop.set()
     for pid in _pool_pids():
         with contextlib.suppress(ProcessLookupError, PermissionError):
-            os.kill(pid, signal.SIGUSR1)
+            os.kill(pid, _HAND_BACK_SIGNAL)

@@ -166,12 +166,13 @@ def _buffer_bytes(buffer: Any) -> int:
     return sum(v.nbytes for v in vars(buffer).values() if isinstance(v, np.ndarray))
 
 
-class SaveCheckpoints(_Every):
+class SaveCheckpoints(BaseCallback):
     """Saves a :class:`Checkpoint` into ``directory`` every ``interval_s`` seconds of wall
-    time (not on the first step) and passes it to ``on_saved``, which owns the files.
+    time (the first one interval in) and passes it to ``on_saved``, which owns the files.
 
-    The replay buffer is saved with it only if its arrays take at most
-    ``max_buffer_bytes``.
+    Checkpoints are taken at a multiple of the model's ``train_freq``, where a rollout
+    ends, so that a resumed run ends exactly at its budget. The replay buffer is saved
+    with it only if its arrays take at most ``max_buffer_bytes``.
     """
 
     def __init__(
@@ -181,25 +182,27 @@ class SaveCheckpoints(_Every):
         on_saved: Callable[[Checkpoint], None],
         max_buffer_bytes: int,
     ) -> None:
-        super().__init__(interval_s)
+        super().__init__(verbose=0)
         self.directory = Path(directory)
+        self.interval_s = interval_s
         self.on_saved = on_saved
         self.max_buffer_bytes = max_buffer_bytes
-        self._last_t = -1
+        self._last = time.monotonic()
 
     def _on_training_start(self) -> None:
-        self._last = time.monotonic()  # the first checkpoint comes one interval in
+        self._last = time.monotonic()
 
-    def _tick(self) -> bool:
+    def _on_step(self) -> bool:
+        model: Any = self.model  # an off-policy algorithm (DQN): it has a replay buffer
         t = int(self.num_timesteps)
-        if t == self._last_t:
+        every = int(getattr(getattr(model, "train_freq", None), "frequency", 1) or 1)
+        if time.monotonic() - self._last < self.interval_s or t % every:
             return True
-        self._last_t = t
+        self._last = time.monotonic()
         self.directory.mkdir(parents=True, exist_ok=True)
         model_path = self.directory / f"checkpoint-{t}.zip"
-        self.model.save(model_path)
+        model.save(model_path)
         buffer_path: Path | None = None
-        model: Any = self.model  # an off-policy algorithm (DQN): it has a replay buffer
         buffer = getattr(model, "replay_buffer", None)
         if buffer is not None and _buffer_bytes(buffer) <= self.max_buffer_bytes:
             buffer_path = self.directory / f"buffer-{t}.pkl"
