@@ -3,9 +3,11 @@
 #   docker compose up --build --scale worker=4 # four workers (each trains one job at a time)
 # Set TCFPP_API_KEYS (comma-separated) in the environment or an .env file to require
 # `Authorization: Bearer <key>`; without it the API has one anonymous tenant.
+# TCFPP_REDIS_PASSWORD is required (compose refuses to start without it): Redis asks every
+# client for it. TCFPP_REDIS_MAXMEMORY (default 2gb) bounds Redis's memory.
 
 x-tcfpp-env: &tcfpp-env
-  TCFPP_REDIS_URL: redis://redis:6379/0
+  TCFPP_REDIS_URL: redis://:${TCFPP_REDIS_PASSWORD:?set TCFPP_REDIS_PASSWORD}@redis:6379/0
   TCFPP_KEY_PREFIX: "tcfpp:"
   TCFPP_API_KEYS: ${TCFPP_API_KEYS:-}
   TCFPP_MAX_TIMESTEPS: ${TCFPP_MAX_TIMESTEPS:-1000000}
@@ -13,16 +15,22 @@ x-tcfpp-env: &tcfpp-env
 services:
   redis:
     image: redis:7-alpine
-    # Append-only persistence, and never evict: a job record or policy must not vanish
-    # because memory ran short (writes fail loudly instead).
+    # Append-only persistence, a memory limit, and never evict: a job record or policy must
+    # not vanish because memory ran short (writes fail instead, and the API answers 503).
     command:
       - redis-server
       - --appendonly
       - "yes"
       - --appendfsync
       - everysec
+      - --maxmemory
+      - ${TCFPP_REDIS_MAXMEMORY:-2gb}
       - --maxmemory-policy
       - noeviction
+      - --requirepass
+      - ${TCFPP_REDIS_PASSWORD:?set TCFPP_REDIS_PASSWORD}
+    environment:
+      REDISCLI_AUTH: ${TCFPP_REDIS_PASSWORD:?set TCFPP_REDIS_PASSWORD}
     volumes:
       - redis-data:/data
     healthcheck:

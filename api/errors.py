@@ -217,6 +217,13 @@ def _redis_full(request: Request, exc: Exception) -> JSONResponse:
     )
 
 
+def _redis_reply(request: Request, exc: Exception) -> JSONResponse:
+    # A write refused inside a Lua script arrives as a script error quoting the OOM reply.
+    if "OOM command not allowed" in str(exc):
+        return _redis_full(request, exc)
+    return _unexpected(request, exc)
+
+
 def _unexpected(request: Request, exc: Exception) -> JSONResponse:
     _log.exception("unhandled error on %s", request.url.path)
     return problem_response(
@@ -234,5 +241,6 @@ def install_error_handlers(app: FastAPI) -> None:
     app.add_exception_handler(redis.ConnectionError, _redis)
     app.add_exception_handler(redis.TimeoutError, _redis)
     app.add_exception_handler(redis.exceptions.OutOfMemoryError, _redis_full)
+    app.add_exception_handler(redis.ResponseError, _redis_reply)
     app.add_exception_handler(redis.exceptions.BusyLoadingError, _redis)
     app.add_exception_handler(Exception, _unexpected)

@@ -70,6 +70,9 @@ def test_compose_file_has_persistent_redis_api_and_scalable_worker() -> None:
     assert set(services) == {"redis", "api", "worker"}
     cmd = " ".join(services["redis"]["command"])
     assert "--appendonly yes" in cmd and "--maxmemory-policy noeviction" in cmd
+    assert "--maxmemory ${TCFPP_REDIS_MAXMEMORY:-2gb}" in cmd
+    # a password, with no default: compose refuses to start without one
+    assert "--requirepass ${TCFPP_REDIS_PASSWORD:?" in cmd
     assert any(v.endswith(":/data") for v in services["redis"]["volumes"])
     assert "redis-data" in spec["volumes"]
     worker = services["worker"]
@@ -78,4 +81,5 @@ def test_compose_file_has_persistent_redis_api_and_scalable_worker() -> None:
     assert worker["command"][:2] == ["tcfpp", "worker"]
     for name in ("api", "worker"):
         env = services[name]["environment"]
-        assert env["TCFPP_REDIS_URL"] == "redis://redis:6379/0"
+        assert env["TCFPP_REDIS_URL"].startswith("redis://:${TCFPP_REDIS_PASSWORD:?")
+        assert env["TCFPP_REDIS_URL"].endswith("}@redis:6379/0")

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+import redis
 from service_helpers import TINY_PROBLEM, tiny_training, wait_for
 
 from services.errors import QuotaExceeded
@@ -165,3 +166,45 @@ def test_cancel_stops_a_job_stuck_in_one_huge_update_within_seconds(
     again = _submit(client, tiny_training(1000)).json()
     done = wait_for(client, again["id"], lambda j: j["status"] not in ("queued", "running"))
     assert done["status"] == "succeeded", done["error"]
+
+
+@pytest.fixture
+def small_redis(tmp_path: Path) -> Any:
+    """A Redis of our own with a memory limit and noeviction, as ``tcfpp serve`` runs it."""
+    import redis
+
+    from cli._embedded import EmbeddedRedis
+
+    store = EmbeddedRedis(tmp_path / "redis", maxmemory_mb=16).start()
+    yield store, redis.Redis.from_url(store.url)
+    store.stop()
+
+
+def test_a_full_redis_answers_503_and_keeps_what_it_has(small_redis: Any) -> None:
+    from fastapi.testclient import TestClient
+
+    from api.app import create_app
+    from api.settings import ApiSettings
+
+    store, r = small_redis
+    app = create_app(ApiSettings(redis_url=store.url, key_prefix="full:", queue="full-q"))
+    client = TestClient(app, raise_server_exceptions=False)
+    before = _submit(client, tiny_training(1500))
+    assert before.status_code == 202, before.text
+    # Fill it, then bring the limit below what it holds: noeviction keeps every key and
+    # refuses every write from then on.
+    for i in range(4):
+        r.set(f"junk:{i}", b"x" * 500_000)
+    r.config_set("maxmemory", r.info("memory")["used_memory"] - 500_000)
+    with pytest.raises(redis.exceptions.OutOfMemoryError):
+        r.set("one-more", b"x")
+
+    for _ in range(2):
+        r2 = _submit(client, tiny_training(1500))
+        assert r2.status_code == 503, r2.text
+        assert r2.headers["content-type"] == "application/problem+json"
+        assert r2.json()["type"].endswith("store-full")
+    assert client.delete(f"/v1/training-jobs/{before.json()['id']}").status_code == 503
+    got = client.get(f"/v1/training-jobs/{before.json()['id']}")  # reads still work
+    assert got.status_code == 200 and got.json()["status"] == "queued"
+    assert r.config_get("maxmemory-policy") == {"maxmemory-policy": "noeviction"}
