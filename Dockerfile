@@ -18,7 +18,9 @@ COPY services ./services
 COPY api ./api
 COPY worker ./worker
 COPY cli ./cli
-RUN pip install . && useradd --create-home --uid 10001 tcfpp
+# EXTRAS="[monitor]" adds Flower (the compose file's optional "flower" service).
+ARG EXTRAS=""
+RUN pip install ".${EXTRAS}" && useradd --create-home --uid 10001 tcfpp
 
 USER tcfpp
 EXPOSE 8000

@@ -1,6 +1,7 @@
 # TCFPP service: Redis (stores + broker), the API and training workers.
 #   docker compose up --build                  # one worker
 #   docker compose up --build --scale worker=4 # four workers (each trains one job at a time)
+#   docker compose --profile monitor up --build # also Flower on 127.0.0.1:5555 (task events)
 # Set TCFPP_API_KEYS (comma-separated) in the environment or an .env file to require
 # `Authorization: Bearer <key>`; without it the API has one anonymous tenant.
 
@@ -62,6 +63,27 @@ services:
         condition: service_started
     # Warm shutdown lets a running job finish; past this its message is redelivered.
     stop_grace_period: 60s
+    restart: unless-stopped
+
+  # Optional (profile "monitor"): Flower shows the workers and every task's events (sent,
+  # received, started, succeeded, ...). It loads the workers' Celery app, so it shares
+  # their broker, key prefix and queue. Bound to localhost: Flower's UI can revoke tasks,
+  # put a proxy with authentication in front of it before exposing it.
+  flower:
+    profiles: ["monitor"]
+    build:
+      context: .
+      args:
+        EXTRAS: "[monitor]"
+    image: tcfpp-monitor:latest
+    command: ["celery", "--app", "worker.tasks", "flower", "--address=0.0.0.0", "--port=5555"]
+    environment:
+      <<: *tcfpp-env
+    ports:
+      - "127.0.0.1:5555:5555"
+    depends_on:
+      redis:
+        condition: service_healthy
     restart: unless-stopped
 
 volumes:

@@ -67,7 +67,7 @@ def test_compose_file_has_persistent_redis_api_and_scalable_worker() -> None:
     yaml = pytest.importorskip("yaml")
     spec = yaml.safe_load((ROOT / "docker-compose.yml").read_text())
     services = spec["services"]
-    assert set(services) == {"redis", "api", "worker"}
+    assert set(services) == {"redis", "api", "worker", "flower"}
     cmd = " ".join(services["redis"]["command"])
     assert "--appendonly yes" in cmd and "--maxmemory-policy noeviction" in cmd
     assert any(v.endswith(":/data") for v in services["redis"]["volumes"])
@@ -76,6 +76,12 @@ def test_compose_file_has_persistent_redis_api_and_scalable_worker() -> None:
     # `--scale worker=4` needs no fixed container name and no host port.
     assert "container_name" not in worker and "ports" not in worker
     assert worker["command"][:2] == ["tcfpp", "worker"]
-    for name in ("api", "worker"):
+    # Flower is optional (a profile), loads the workers' Celery app and stays on localhost.
+    flower = services["flower"]
+    assert flower["profiles"] == ["monitor"]
+    assert flower["command"][:3] == ["celery", "--app", "worker.tasks"]
+    assert flower["build"]["args"]["EXTRAS"] == "[monitor]"
+    assert all(p.startswith("127.0.0.1:") for p in flower["ports"])
+    for name in ("api", "worker", "flower"):
         env = services[name]["environment"]
         assert env["TCFPP_REDIS_URL"] == "redis://redis:6379/0"
