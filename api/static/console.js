@@ -10,7 +10,8 @@ const state = {
   reference: null, // the last reference-path answer
   job: null, // the job being watched
   watch: null, // AbortController of the job's event stream
-  sseEvents: 0, // events received over Server-Sent Events (shown for tests and curiosity)
+  sseEvents: 0, // events received over Server-Sent Events
+  sseLog: [], // [event, timesteps or status] of each, oldest first
   lastTrack: null, // the last tracked plan (evaluation), for "cable from previous leg"
   trace: null, // the trace played back
   planSeq: 0,
@@ -342,6 +343,7 @@ function onEvent(block) {
   if (!data.length) return; // a keep-alive comment
   const d = JSON.parse(data.join("\n"));
   state.sseEvents += 1;
+  state.sseLog.push([name, name === "progress" ? d.timesteps : d.status]);
   $("#job-box").dataset.sseEvents = state.sseEvents;
   if (name === "state") showJob({ ...state.job, status: d.status });
   else if (name === "progress") showJob({ ...state.job, progress: d });

@@ -45,13 +45,12 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
-@pytest.fixture(scope="module")
-def service(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+def _serve(tmp: Path, **extra_env: str) -> Iterator[str]:
     """The base URL of a ``tcfpp serve`` in embedded mode (its own Redis and worker)."""
-    tmp = tmp_path_factory.mktemp("console")
     port, log = _free_port(), tmp / "serve.log"
     env = {k: v for k, v in os.environ.items() if not k.startswith("TCFPP_")}
     env.update(TEST_TIMINGS, TCFPP_DATA_DIR=str(tmp / "data"), TCFPP_PORT=str(port))
+    env.update(extra_env)
     with log.open("ab") as out:
         proc = subprocess.Popen(
             [sys.executable, "-m", "cli.main", "serve"],
@@ -82,6 +81,21 @@ def service(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
 
 
 @pytest.fixture(scope="module")
+def service(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+    """``tcfpp serve`` without API keys."""
+    yield from _serve(tmp_path_factory.mktemp("console"))
+
+
+KEY = "console-test-key"
+
+
+@pytest.fixture(scope="module")
+def keyed_service(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+    """``tcfpp serve`` with one API key."""
+    yield from _serve(tmp_path_factory.mktemp("console-keyed"), TCFPP_API_KEYS=KEY)
+
+
+@pytest.fixture(scope="module")
 def browser() -> Iterator[Any]:
     from playwright.sync_api import sync_playwright
 
@@ -91,8 +105,7 @@ def browser() -> Iterator[Any]:
         b.close()
 
 
-@pytest.fixture
-def offline_page(browser: Any, service: str) -> Iterator[tuple[Any, list[str]]]:
+def _offline_page(browser: Any, service: str) -> Iterator[tuple[Any, list[str]]]:
     """A page that may reach only the service; ``blocked`` lists every other URL asked for."""
     allowed = urlsplit(service).netloc
     blocked: list[str] = []
@@ -113,6 +126,16 @@ def offline_page(browser: Any, service: str) -> Iterator[tuple[Any, list[str]]]:
     yield page, blocked
     context.close()
     assert not errors, f"JavaScript errors: {errors}"
+
+
+@pytest.fixture
+def offline_page(browser: Any, service: str) -> Iterator[tuple[Any, list[str]]]:
+    yield from _offline_page(browser, service)
+
+
+@pytest.fixture
+def keyed_page(browser: Any, keyed_service: str) -> Iterator[tuple[Any, list[str]]]:
+    yield from _offline_page(browser, keyed_service)
 
 
 def _click_world(page: Any, x: float, y: float) -> None:
@@ -141,6 +164,10 @@ def _wait_planned(page: Any, previous: str) -> str:
         timeout=30_000,
     )
     return _banner(page)
+
+
+STEPS = 4000
+"""The console's job: small, yet long enough for progress reports before its end."""
 
 
 def test_console_plans_replans_trains_and_streams_progress(
@@ -198,22 +225,21 @@ def test_console_plans_replans_trains_and_streams_progress(
     # A small job: its progress arrives over Server-Sent Events, then its result.
     streams: list[Any] = []
     page.on("response", lambda r: streams.append(r) if r.url.endswith("/events") else None)
-    page.fill("#timesteps", "2500")
+    page.fill("#timesteps", str(STEPS))
     page.click("#job-submit")
-    page.wait_for_function(
-        "/steps [1-9]\\d* \\/ 2500/.test(document.querySelector('#job-progress').textContent)",
-        timeout=120_000,
-    )
     page.wait_for_function(
         "document.querySelector('#job-progress').textContent.startsWith('succeeded')",
         timeout=180_000,
     )
     assert streams and streams[0].headers["content-type"].startswith("text/event-stream")
-    assert int(page.locator("#job-box").get_attribute("data-sse-events")) >= 3
+    log = page.evaluate("window.tcfppConsole.sseLog")
+    assert log[0][0] == "state" and log[-1] == ["result", "succeeded"], log
+    # Progress arrived while the job ran, not only with the end.
+    assert any(e == "progress" and 0 < v < STEPS for e, v in log), log
     job_id = page.evaluate("window.tcfppConsole.job.id")
     job = api.get(f"/v1/training-jobs/{job_id}").json()
-    assert job["status"] == "succeeded" and job["progress"]["timesteps"] == 2500
-    assert "steps 2500 / 2500" in page.locator("#job-progress").inner_text()
+    assert job["status"] == "succeeded" and job["progress"]["timesteps"] == STEPS
+    assert f"steps {STEPS} / {STEPS}" in page.locator("#job-progress").inner_text()
 
     # The plan beside the reference path and the guide, tracked; playback; the policy.
     page.wait_for_function(
@@ -261,3 +287,37 @@ def test_docs_render_offline(offline_page: tuple[Any, list[str]], service: str) 
     assert "TCFPP" in title.inner_text()
     assert page.locator(".swagger-ui .opblock").count() > 10
     assert blocked == [], f"/docs asked for other hosts: {blocked}"
+
+
+def test_console_with_api_keys_asks_for_one_then_works(
+    keyed_page: tuple[Any, list[str]], keyed_service: str
+) -> None:
+    page, blocked = keyed_page
+    page.goto(keyed_service + "/")
+    error = page.locator("#error")
+    error.wait_for(state="visible", timeout=30_000)
+    page.wait_for_function("document.querySelector('#error').textContent.includes('401')")
+    assert "API key" in error.inner_text()
+    assert page.locator("#feasibility").get_attribute("data-state") is None
+
+    page.fill("#api-key", KEY)
+    page.dispatch_event("#api-key", "change")
+    page.wait_for_function(
+        "document.querySelector('#feasibility').dataset.state === 'feasible'", timeout=30_000
+    )
+    # The job's event stream needs the key too (fetch, not EventSource).
+    page.fill("#timesteps", "600")
+    page.click("#job-submit")
+    page.wait_for_function(
+        "document.querySelector('#job-progress').textContent.startsWith('succeeded')",
+        timeout=180_000,
+    )
+    assert page.evaluate("window.tcfppConsole.sseLog").pop() == ["result", "succeeded"]
+    job_id = page.evaluate("window.tcfppConsole.job.id")
+    row = f"#jobs tbody tr[data-id='{job_id}'] a"
+    page.wait_for_selector(row, timeout=30_000)
+    with page.expect_download() as dl:
+        page.click(row)
+    assert Path(dl.value.path()).read_bytes()[:2] == b"PK"  # the policy's zip
+    assert page.locator("#error").inner_text() == ""
+    assert blocked == []
