@@ -22,6 +22,7 @@ from services.errors import (
     NotFound,
     Overloaded,
     QueueFull,
+    QuotaExceeded,
     RateLimited,
     ServiceError,
     Unavailable,
@@ -187,6 +188,15 @@ def _service(request: Request, exc: ServiceError) -> JSONResponse:
             exc.message,
             headers={"Retry-After": str(exc.retry_after_s)},
         )
+    if isinstance(exc, QuotaExceeded):
+        return problem_response(
+            request,
+            507,
+            "storage-quota-exceeded",
+            "Policy storage quota exceeded",
+            exc.message,
+            errors=errors,
+        )
     if isinstance(exc, Unavailable):
         return problem_response(
             request,
@@ -227,6 +237,25 @@ def _redis(request: Request, exc: Exception) -> JSONResponse:
     )
 
 
+def _redis_full(request: Request, exc: Exception) -> JSONResponse:
+    _log.warning("redis refused a write: %s", exc)
+    return problem_response(
+        request,
+        503,
+        "store-full",
+        "Service unavailable",
+        "the job store is full (its memory limit is reached); nothing was written",
+        headers={"Retry-After": "30"},
+    )
+
+
+def _redis_reply(request: Request, exc: Exception) -> JSONResponse:
+    # A write refused inside a Lua script arrives as a script error quoting the OOM reply.
+    if "OOM command not allowed" in str(exc):
+        return _redis_full(request, exc)
+    return _unexpected(request, exc)
+
+
 def _unexpected(request: Request, exc: Exception) -> JSONResponse:
     _log.exception("unhandled error on %s", request.url.path)
     return problem_response(
@@ -243,4 +272,7 @@ def install_error_handlers(app: FastAPI) -> None:
     app.add_exception_handler(StarletteHTTPException, _http)  # type: ignore[arg-type]
     app.add_exception_handler(redis.ConnectionError, _redis)
     app.add_exception_handler(redis.TimeoutError, _redis)
+    app.add_exception_handler(redis.exceptions.OutOfMemoryError, _redis_full)
+    app.add_exception_handler(redis.ResponseError, _redis_reply)
+    app.add_exception_handler(redis.exceptions.BusyLoadingError, _redis)
     app.add_exception_handler(Exception, _unexpected)

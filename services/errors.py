@@ -12,6 +12,7 @@ __all__ = [
     "NotFound",
     "Overloaded",
     "QueueFull",
+    "QuotaExceeded",
     "RateLimited",
     "ServiceError",
     "Unavailable",
@@ -70,3 +71,17 @@ class RateLimited(ServiceError):
     def __init__(self, message: str, retry_after_s: int) -> None:
         super().__init__(message, None)
         self.retry_after_s = retry_after_s
+
+
+class QuotaExceeded(ServiceError):
+    """Storing this would take the tenant past its policy storage quota.
+
+    Args:
+        used_bytes: what the tenant stores now [bytes].
+        quota_bytes: the quota [bytes].
+    """
+
+    def __init__(self, message: str, *, used_bytes: int, quota_bytes: int) -> None:
+        super().__init__(message, "policy_quota_bytes")
+        self.used_bytes = used_bytes
+        self.quota_bytes = quota_bytes

@@ -17,6 +17,7 @@ from services.policy_store import PolicyInfo
 from tcfpp_core.exceptions import InfeasibleGoal
 
 __all__ = [
+    "delete_policy",
     "download_policy",
     "get_policy",
     "policy_view",
@@ -49,6 +50,11 @@ def policy_view(info: PolicyInfo) -> dict[str, Any]:
 def get_policy(ctx: ServiceContext, *, tenant: str, policy_id: str) -> dict[str, Any]:
     """One policy's description; ``NotFound`` for an unknown id or another tenant's."""
     return policy_view(ctx.policies.info(policy_id, tenant))
+
+
+def delete_policy(ctx: ServiceContext, *, tenant: str, policy_id: str) -> None:
+    """Delete a policy (its bytes leave the tenant's quota); ``NotFound`` as for a get."""
+    ctx.policies.delete(policy_id, tenant)
 
 
 def download_policy(ctx: ServiceContext, *, tenant: str, policy_id: str) -> tuple[bytes, str]:

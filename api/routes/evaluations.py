@@ -1,15 +1,17 @@
-"""``/v1/evaluations``: track a path in the simulator and return its metrics."""
+"""``/v1/evaluations``: track a given path with pure pursuit, in the heavy planning lane."""
 
 from __future__ import annotations
 
-from typing import Any
+from functools import partial
+from typing import Literal
 
 from fastapi import APIRouter, Depends, Request, Response
 
-from api.compute import run_json
+from api.compute import run_bytes, run_json
 from api.deps import Settings, Tenant, require_json
+from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
 from api.schemas import EvaluationIn
-from services import limits, planning
+from services import limits, pictures, planning
 
 router = APIRouter(prefix="/v1/evaluations", tags=["evaluations"])
 
@@ -18,27 +20,42 @@ router = APIRouter(prefix="/v1/evaluations", tags=["evaluations"])
     "",
     dependencies=[Depends(require_json)],
     summary="Evaluate a path",
-    response_model=dict[str, Any],
     responses={
+        200: {"content": IMAGE_CONTENT},
         422: {"description": "invalid input, a limit exceeded, or too complex"},
         429: {"description": "rate limit, or the caller's share of the heavy lane"},
         503: {"description": "the heavy lane is full (Retry-After)"},
     },
 )
 async def create_evaluation(
-    body: EvaluationIn, request: Request, settings: Settings, tenant: Tenant
+    body: EvaluationIn,
+    request: Request,
+    settings: Settings,
+    tenant: Tenant,
+    format: Literal["json", "png", "svg"] | None = FormatQuery,
 ) -> Response:
-    """Pure-pursuit tracking of ``path``: length, contacts per minute, goal reached, ..."""
+    """Pure-pursuit tracking of ``path``: length, contacts per minute, goal reached, ...;
+    or its picture: the path, the tracked path with its contacts, robot + cable snapshots
+    (``Accept: image/png``, ``image/svg+xml`` or ``?format=png|svg``)."""
     data = body.problem.to_core()
     limits.check_problem(data, settings.planning_limits(), where="problem")
+    path = [list(p) for p in body.path]
     # The simulator's cost does not follow the problem's size: always the heavy lane.
+    fmt = wanted_picture(request, format)
+    if fmt is not None:
+        draw = partial(
+            pictures.evaluation_picture,
+            max_obstacles=settings.max_obstacles,
+            max_path_points=settings.max_path_points,
+        )
+        return image_response(await run_bytes(request, tenant, "heavy", draw, data, path, fmt), fmt)
     return await run_json(
         request,
         tenant,
         "heavy",
         planning.evaluate_json,
         data,
-        [list(p) for p in body.path],
+        path,
         settings.max_obstacles,
         settings.max_path_points,
         body.record_trace,

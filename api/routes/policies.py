@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Body, Request, Response
 from fastapi.concurrency import run_in_threadpool
@@ -10,8 +10,9 @@ from fastapi.concurrency import run_in_threadpool
 from api.compute import run_json
 from api.deps import Ctx, Settings, Tenant, require_json
 from api.links import with_policy_links
+from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
 from api.schemas import PolicyOut, RolloutIn
-from services import limits, policies
+from services import limits, pictures, policies
 
 router = APIRouter(prefix="/v1/policies", tags=["policies"])
 
@@ -20,6 +21,13 @@ router = APIRouter(prefix="/v1/policies", tags=["policies"])
 def get_policy(policy_id: str, ctx: Ctx, tenant: Tenant) -> dict[str, Any]:
     """Its sha256, size, training parameters and provenance."""
     return with_policy_links(policies.get_policy(ctx, tenant=tenant, policy_id=policy_id))
+
+
+@router.delete("/{policy_id}", status_code=204, summary="Delete a policy")
+def delete_policy(policy_id: str, ctx: Ctx, tenant: Tenant) -> Response:
+    """Delete the stored policy; its bytes no longer count against the caller's quota."""
+    policies.delete_policy(ctx, tenant=tenant, policy_id=policy_id)
+    return Response(status_code=204)
 
 
 @router.get(
@@ -42,7 +50,12 @@ def download(policy_id: str, ctx: Ctx, tenant: Tenant) -> Response:
     )
 
 
-@router.post("/{policy_id}/rollout", summary="Replay a policy", response_model=dict[str, Any])
+@router.post(
+    "/{policy_id}/rollout",
+    responses={200: {"content": IMAGE_CONTENT}},
+    summary="Replay a policy",
+    response_model=dict[str, Any],
+)
 async def rollout(
     policy_id: str,
     request: Request,
@@ -50,15 +63,25 @@ async def rollout(
     settings: Settings,
     tenant: Tenant,
     body: Annotated[RolloutIn | None, Body()] = None,
-) -> Response:
-    """Greedy rollout of the stored policy: planned path, reached_goal, tracking metrics."""
+    format: Literal["json", "png", "svg"] | None = FormatQuery,
+) -> Any:
+    """Greedy rollout of the stored policy: planned path, reached_goal, tracking metrics;
+    or its picture (``Accept: image/png``, ``image/svg+xml`` or ``?format=png|svg``)."""
     if body is not None:
         require_json(request)
     problem = body.problem.to_core() if body is not None and body.problem else None
     if problem is not None:
         limits.check_problem(problem, settings.planning_limits(), where="problem")
-    # The store is read here (a Redis call, in the thread pool); the replay, CPU work,
-    # runs in the heavy lane.
+    fmt = wanted_picture(request, format)
+    if fmt is not None:
+        png = await run_in_threadpool(
+            lambda: pictures.rollout_picture(
+                ctx, tenant=tenant, policy_id=policy_id, problem_data=problem, fmt=fmt
+            )
+        )
+        return image_response(png, fmt)
+    # The store is read in the thread pool (a Redis call); the replay, CPU work, runs in
+    # the heavy lane.
     info, data = await run_in_threadpool(ctx.policies.data, policy_id, tenant)
     return await run_json(
         request,

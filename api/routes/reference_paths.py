@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from functools import partial
+from typing import Literal
 
 from fastapi import APIRouter, Depends, Query, Request, Response
 
-from api.compute import run_json
+from api.compute import run_bytes, run_json
 from api.deps import Settings, Tenant, require_json
+from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
 from api.schemas import ProblemIn
-from services import limits, planning
+from services import limits, pictures, planning
 from services.compute import Lane
 from tcfpp_core.exceptions import InvalidOption
 
@@ -22,8 +24,8 @@ router = APIRouter(prefix="/v1/reference-paths", tags=["reference paths"])
     "",
     dependencies=[Depends(require_json)],
     summary="Plan a reference path",
-    response_model=dict[str, Any],
     responses={
+        200: {"content": IMAGE_CONTENT},
         422: {"description": "invalid input, a limit exceeded, or too complex to plan"},
         429: {"description": "rate limit"},
         503: {"description": "the planning lanes are full (Retry-After)"},
@@ -36,14 +38,26 @@ async def create_reference_path(
     tenant: Tenant,
     method: Literal["default", "yen"] = Query("default", description="enumeration method"),
     k: int = Query(120, ge=1, le=500, description="Yen's k (method=yen only)"),
+    format: Literal["json", "png", "svg"] | None = FormatQuery,
 ) -> Response:
-    """Whether the goal is reachable with this cable and, if so, the reference path."""
+    """Whether the goal is reachable with this cable and, if so, the reference path; or
+    its picture (``Accept: image/png``, ``image/svg+xml`` or ``?format=png|svg``)."""
     if method == "yen" and not settings.allow_yen:
         raise InvalidOption("method=yen is disabled on this server (TCFPP_ALLOW_YEN)", "method")
     lim = settings.planning_limits()
     data = problem.to_core()
     limits.check_problem(data, lim)
     limits.check_candidates(k, lim)
+    fmt = wanted_picture(request, format)
+    if fmt is not None:
+        draw = partial(
+            pictures.reference_path_picture,
+            max_obstacles=settings.max_obstacles,
+            method=method,
+            k=k,
+            limits=lim,
+        )
+        return image_response(await run_bytes(request, tenant, "heavy", draw, data, fmt), fmt)
     lane: Lane = "light" if limits.is_light(data, lim, method=method) else "heavy"
     return await run_json(
         request,
