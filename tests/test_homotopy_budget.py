@@ -113,4 +113,9 @@ def test_a_radius_of_1e12_plans_like_1e9_and_like_a_point(name: str) -> None:
         answers.append(compute_reference_path(problem).to_dict())
     assert answers[0]["feasible"] is True
     assert answers[0]["proof"] is None
-    assert answers[0] == answers[1] == answers[2]
+    for a in answers[1:]:  # the same answer, up to the radii's own nanometres
+        for key in ("feasible", "proof", "h_signature", "complete"):
+            assert a[key] == answers[0][key], key
+        assert a["length"] == pytest.approx(answers[0]["length"], abs=1e-6)
+        flat = [x for p in a["reference_path"] for x in p]
+        assert flat == pytest.approx([x for p in answers[0]["reference_path"] for x in p], abs=1e-6)

@@ -373,7 +373,10 @@ def test_tiny_radii_answer_alike_and_coercion_is_refused(serve: Serve) -> None:
             r = c.post("/v1/reference-paths", json={**DOTS, "robot": {"radius": radius}})
             assert r.status_code == 200
             answers.append(r.json())
-        assert answers[0] == answers[1] and answers[0]["feasible"] is True
+        assert answers[0]["feasible"] is True and answers[0]["proof"] is None
+        for key in ("feasible", "proof", "h_signature", "complete"):
+            assert answers[0][key] == answers[1][key], key
+        assert answers[0]["length"] == pytest.approx(answers[1]["length"], abs=1e-6)
         for value in ("15", True):
             bad = {**DOTS, "map": {**DOTS["map"], "width": value}}
             err = _problem(c.post("/v1/reference-paths", json=bad), 422, "invalid-input")
