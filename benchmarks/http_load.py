@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import json
 import multiprocessing as mp
 import os
@@ -251,11 +252,46 @@ def _start_server(workers: int | None) -> tuple[subprocess.Popen[bytes], str]:
 
 
 def _line(name: str, r: dict[str, Any]) -> str:
+    cpu = ""
+    if "api_cpu_ms" in r:
+        cpu = (
+            f"; server CPU/request: API {r['api_cpu_ms']:.2f} ms + lanes {r['lane_cpu_ms']:.2f} ms"
+        )
     return (
         f"{name:>32}: {r['requests']:6d} requests in {r['wall_s']:5.1f} s = "
         f"{r['throughput_rps']:6.1f} req/s; p50 {r['p50_ms']:6.1f} ms, "
-        f"p90 {r['p90_ms']:6.1f} ms, p99 {r['p99_ms']:6.1f} ms; errors {r['errors'] or 0}"
+        f"p90 {r['p90_ms']:6.1f} ms, p99 {r['p99_ms']:6.1f} ms; errors {r['errors'] or 0}{cpu}"
     )
+
+
+def _cpu(pid: int | None) -> tuple[float, float]:
+    """CPU seconds (user + system) of the server process and of its children."""
+    if pid is None:
+        return (0.0, 0.0)
+    import psutil
+
+    root = psutil.Process(pid)
+    api = sum(root.cpu_times()[:2])
+    lanes = 0.0
+    for c in root.children(recursive=True):
+        with contextlib.suppress(psutil.Error):
+            lanes += sum(c.cpu_times()[:2])
+    return api, lanes
+
+
+def _measured(pid: int | None, run: Any) -> dict[str, Any]:
+    """``run()``'s result with the server's CPU per answered request, when it is ours.
+
+    On a machine shared with other work the latencies say little, but the CPU the server
+    spends per request does: two idle cores serve at most ``2000 / (API + lanes)`` req/s.
+    """
+    a0, l0 = _cpu(pid)
+    r: dict[str, Any] = run()
+    if pid is not None and r["requests"]:
+        a1, l1 = _cpu(pid)
+        r["api_cpu_ms"] = 1e3 * (a1 - a0) / r["requests"]
+        r["lane_cpu_ms"] = 1e3 * (l1 - l0) / r["requests"]
+    return r
 
 
 def _isolation(url: str, bodies: list[bytes], args: argparse.Namespace) -> dict[str, Any]:
@@ -310,10 +346,17 @@ def main() -> int:
         if args.isolation:
             print(json.dumps(_isolation(url, bodies, args), indent=2))
             return 0
-        closed = _run_phase(url, bodies, args.concurrency, args.duration, None)
-        opened = _run_phase(url, bodies, args.concurrency, args.duration, args.rate)
+        pid = proc.pid if proc is not None else None
+        closed = _measured(
+            pid, lambda: _run_phase(url, bodies, args.concurrency, args.duration, None)
+        )
+        opened = _measured(
+            pid, lambda: _run_phase(url, bodies, args.concurrency, args.duration, args.rate)
+        )
         wrk = (
-            _run_wrk(url, bodies, args.concurrency, args.duration) if shutil.which("wrk") else None
+            _measured(pid, lambda: _run_wrk(url, bodies, args.concurrency, args.duration))
+            if shutil.which("wrk")
+            else None
         )
     finally:
         if proc is not None:
