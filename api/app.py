@@ -97,6 +97,8 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
+        if settings.warm_lanes:
+            compute.warm()
         yield
         compute.close()
 

@@ -94,6 +94,10 @@ class ApiSettings(ServiceSettings):
         ge=1,
         description="Heavy tasks (running or queued) one tenant may hold; more get 429.",
     )
+    warm_lanes: bool = Field(
+        default=True,
+        description="Start the planning lanes' processes at start-up (else on first use).",
+    )
     rate_limit_per_s: float = Field(
         default=1000.0,
         gt=0,

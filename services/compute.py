@@ -75,6 +75,10 @@ def _init_worker(nice: int) -> None:
             os.nice(nice)
 
 
+def _noop() -> None:
+    return None
+
+
 class _LaneState:
     def __init__(self, name: Lane, cfg: LaneConfig) -> None:
         self.name = name
@@ -151,6 +155,14 @@ class ComputePool:
                 lane.per_tenant[tenant] = left
             else:
                 lane.per_tenant.pop(tenant, None)
+
+    def warm(self) -> None:
+        """Start every lane's processes now (without waiting for them), so that the first
+        requests do not pay for their start."""
+        for state in self._lanes.values():
+            pool = self._pool(state)
+            for _ in range(state.cfg.workers):
+                pool.schedule(_noop)
 
     def in_flight(self, lane: Lane) -> int:
         """Tasks of ``lane`` running or queued now."""

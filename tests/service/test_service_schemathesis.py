@@ -42,6 +42,7 @@ app = create_app(
         max_timesteps=500,
         max_obstacles=8,
         max_active_jobs_per_tenant=3,
+        warm_lanes=False,
     )
 )
 schema = schemathesis.openapi.from_asgi("/openapi.json", app)
@@ -83,6 +84,7 @@ large_app = create_app(
         light_workers=1,
         heavy_workers=1,
         heavy_queue=2,
+        warm_lanes=False,  # the ASGI client runs the lifespan around every call
     )
 )
 large_schema = schemathesis.openapi.from_asgi("/openapi.json", large_app).include(
