@@ -6,6 +6,7 @@ import logging
 from collections.abc import Iterator
 
 from fastapi import Depends, FastAPI
+from fastapi.middleware.cors import CORSMiddleware
 from prometheus_client import CollectorRegistry, Counter, Histogram
 from prometheus_client.core import GaugeMetricFamily
 from prometheus_client.registry import Collector
@@ -13,6 +14,7 @@ from prometheus_client.registry import Collector
 from api.deps import get_tenant
 from api.errors import install_error_handlers
 from api.middleware import BodyLimitMiddleware, MetricsMiddleware
+from api.openapi import install_openapi, operation_id, problem_responses
 from api.routes import (
     docs,
     evaluations,
@@ -31,6 +33,16 @@ from worker.celery_app import CeleryDispatcher, make_celery
 __all__ = ["create_app"]
 
 _log = logging.getLogger(__name__)
+
+_EXPOSED_HEADERS = (
+    "Location",
+    "Retry-After",
+    "Idempotent-Replayed",
+    "X-Content-SHA256",
+    "ETag",
+    "Content-Disposition",
+)
+"""Response headers a cross-origin page may read (CORS)."""
 
 _LATENCY_BUCKETS = (0.005, 0.01, 0.025, 0.05, 0.075, 0.1, 0.25, 0.5, 1.0, 2.5, 5.0, 10.0)
 
@@ -73,6 +85,7 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
         "reference paths, path evaluation, DQN training jobs, trained policies and missions.",
         docs_url=None,
         redoc_url=None,
+        generate_unique_id_function=operation_id,
     )
     app.state.settings = settings
     app.state.ctx = ctx
@@ -98,10 +111,21 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
     install_error_handlers(app)
     auth = [Depends(get_tenant)]
     for module in (maps, reference_paths, evaluations, training_jobs, policies, missions):
-        app.include_router(module.router, dependencies=auth)
+        app.include_router(module.router, dependencies=auth, responses=problem_responses())
     app.include_router(health.router)
     docs.install_docs(app)
+    install_openapi(app, allow_yen=settings.allow_yen)
     # Outermost first: metrics see every answer, including a 413 from the body limit.
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
     app.add_middleware(MetricsMiddleware, requests=requests, latency=latency)
+    if settings.cors_allowed_origins:
+        # outermost: a preflight is answered before auth, limits or metrics see it
+        app.add_middleware(
+            CORSMiddleware,
+            allow_origins=settings.cors_allowed_origins,
+            allow_methods=["GET", "POST", "DELETE"],
+            allow_headers=["Authorization", "Content-Type", "Accept", "Idempotency-Key"],
+            expose_headers=list(_EXPOSED_HEADERS),
+            max_age=600,
+        )
     return app

@@ -10,16 +10,30 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from api.responses import (
+    JobErrorOut,
+    JobResultOut,
+    ReferencePathOut,
+    TrainingParamsOut,
+    TrainingProgressOut,
+)
+
 __all__ = [
     "CableIn",
+    "CableStateOut",
     "EvaluationIn",
+    "LegAnswerOut",
     "LegIn",
+    "LegOut",
+    "LegPlanOut",
     "MapIn",
     "MissionIn",
     "MissionOut",
+    "MissionStateOut",
     "PlannerIn",
     "PolicyOut",
     "ProblemIn",
+    "ProblemOut",
     "ProgressIn",
     "RolloutIn",
     "TrainingIn",
@@ -38,16 +52,18 @@ class _In(BaseModel):
 class RectangleIn(_In):
     """An axis-aligned rectangle [m]."""
 
-    type: Literal["rectangle"]
-    min: PointIn
-    max: PointIn
+    type: Literal["rectangle"] = Field(description="the obstacle's shape")
+    min: PointIn = Field(description="lower-left corner [x, y] [m]")
+    max: PointIn = Field(description="upper-right corner [x, y] [m]")
 
 
 class PolygonIn(_In):
     """A simple polygon [m], vertices in either orientation."""
 
-    type: Literal["polygon"]
-    vertices: list[PointIn] = Field(min_length=3, max_length=256)
+    type: Literal["polygon"] = Field(description="the obstacle's shape")
+    vertices: list[PointIn] = Field(
+        min_length=3, max_length=256, description="the vertices [x, y] [m], not repeated"
+    )
 
 
 ObstacleIn = Annotated[RectangleIn | PolygonIn, Field(discriminator="type")]
@@ -56,82 +72,115 @@ ObstacleIn = Annotated[RectangleIn | PolygonIn, Field(discriminator="type")]
 class MapIn(_In):
     """The world ``[0, width] x [0, height]`` [m]; obstacle k is the k-th entry (1-based)."""
 
-    width: float = Field(gt=0)
-    height: float = Field(gt=0)
-    obstacles: list[ObstacleIn] = Field(default_factory=list)
+    width: float = Field(gt=0, description="world width [m]")
+    height: float = Field(gt=0, description="world height [m]")
+    obstacles: list[ObstacleIn] = Field(
+        default_factory=list, description="the obstacles; obstacle k is the k-th (1-based)"
+    )
 
 
 class RobotIn(_In):
     """The robot disc."""
 
-    radius: float = Field(default=0.5, gt=0, description="[m], paper §5.3: 0.5")
+    radius: float = Field(default=0.5, gt=0, description="robot radius [m], paper §5.3: 0.5")
 
 
 class PoseIn(_In):
     """A pose: position [m] and heading [rad]."""
 
-    x: float
-    y: float
-    theta: float | None = None
+    x: float = Field(description="[m]")
+    y: float = Field(description="[m]")
+    theta: float | None = Field(default=None, description="heading [rad] from +x; default 0")
 
 
 class CableIn(_In):
     """The cable: base [m], length [m], and the deployed cable (Scenario 2) if any."""
 
-    base: PointIn
-    length: float = Field(gt=0)
-    nodes: list[PointIn] | None = Field(default=None, max_length=5000)
+    base: PointIn = Field(description="where the cable is fixed [x, y] [m]")
+    length: float = Field(gt=0, description="total cable length L [m]")
+    nodes: list[PointIn] | None = Field(
+        default=None,
+        max_length=5000,
+        description="Scenario 2: the deployed cable, base first, robot last [m]; omitted: "
+        "Scenario 1 (straight from the base)",
+    )
 
 
 class ProblemIn(_In):
     """A planning problem (the body of ``POST /v1/reference-paths``)."""
 
-    map: MapIn
-    robot: RobotIn | None = None
-    start: PoseIn
-    goal: PoseIn
-    cable: CableIn
-    name: str | None = Field(default=None, max_length=200)
-    description: str | None = Field(default=None, max_length=2000)
+    map: MapIn = Field(description="the world and its obstacles")
+    robot: RobotIn | None = Field(default=None, description="the robot; default radius 0.5 m")
+    start: PoseIn = Field(description="the robot's start pose")
+    goal: PoseIn = Field(description="the goal (theta: goal heading, optional)")
+    cable: CableIn = Field(description="the cable")
+    name: str | None = Field(default=None, max_length=200, description="a name for people")
+    description: str | None = Field(
+        default=None, max_length=2000, description="a description for people"
+    )
 
     def to_core(self) -> dict[str, Any]:
         """The decoded-JSON form the core validates."""
         return self.model_dump(mode="json", exclude_none=True)
 
 
+class ProblemOut(ProblemIn):
+    """A planning problem, as stored or bundled."""
+
+    model_config = ConfigDict(extra="allow")
+
+
 class EvaluationIn(_In):
     """A problem and a path to track."""
 
-    problem: ProblemIn
-    path: list[PointIn] = Field(min_length=2, max_length=10_000)
-    record_trace: bool = False
+    problem: ProblemIn = Field(description="the problem (map, robot, start pose, cable)")
+    path: list[PointIn] = Field(
+        min_length=2, max_length=10_000, description="waypoints [x, y] to track, inside the map [m]"
+    )
+    record_trace: bool = Field(default=False, description="also return the per-step trace")
 
 
 class TrainingIn(_In):
     """DQN options (paper Table 1 defaults; every field optional)."""
 
-    total_timesteps: int | None = Field(default=None, description="[steps], default 300000")
+    total_timesteps: int | None = Field(
+        default=None, description="training budget [environment steps]; default 300000"
+    )
     seed: int | None = Field(default=None, description="seeds everything; default 0")
-    learning_rate: float | None = None
-    gamma: float | None = None
-    buffer_size: int | None = None
-    batch_size: int | None = None
-    target_update_interval: int | None = None
-    learning_starts: int | None = None
-    exploration_fraction: float | None = None
-    exploration_initial_eps: float | None = None
-    exploration_final_eps: float | None = None
-    net_arch: list[int] | None = Field(default=None, max_length=8)
-    train_freq: int | None = None
-    gradient_steps: int | None = None
-    max_grad_norm: float | None = None
+    learning_rate: float | None = Field(default=None, description="Adam learning rate; 1e-3")
+    gamma: float | None = Field(default=None, description="discount factor γ; 0.9")
+    buffer_size: int | None = Field(
+        default=None, description="replay buffer size [transitions]; 10000"
+    )
+    batch_size: int | None = Field(default=None, description="minibatch size; 32")
+    target_update_interval: int | None = Field(
+        default=None, description="target network update period [steps]; 30"
+    )
+    learning_starts: int | None = Field(
+        default=None, description="steps before learning starts; 5000"
+    )
+    exploration_fraction: float | None = Field(
+        default=None, description="fraction of the budget ε decays over; 0.6"
+    )
+    exploration_initial_eps: float | None = Field(default=None, description="initial ε; 0.9")
+    exploration_final_eps: float | None = Field(default=None, description="final ε; 0.05")
+    net_arch: list[int] | None = Field(
+        default=None, max_length=8, description="hidden layer widths; [256, 256]"
+    )
+    train_freq: int | None = Field(
+        default=None, description="environment steps per gradient update round; 4"
+    )
+    gradient_steps: int | None = Field(default=None, description="gradient steps per round; 1")
+    max_grad_norm: float | None = Field(default=None, description="gradient clipping norm; 10")
 
 
 class TrainingJobIn(_In):
     """The body of ``POST /v1/training-jobs``."""
 
-    problem: ProblemIn
-    training: TrainingIn = Field(default_factory=TrainingIn)
+    problem: ProblemIn = Field(description="the problem to learn a path for")
+    training: TrainingIn = Field(
+        default_factory=TrainingIn, description="DQN options (Table 1 defaults)"
+    )
 
     def to_core(self) -> dict[str, Any]:
         """Decoded JSON, unset options left out (so defaults apply)."""
@@ -144,32 +193,50 @@ class TrainingJobIn(_In):
 class RolloutIn(_In):
     """Replay options; without a problem the policy replays the one it was trained on."""
 
-    problem: ProblemIn | None = None
+    problem: ProblemIn | None = Field(
+        default=None, description="the problem to replay; default: the policy's own"
+    )
 
 
 class PlannerIn(_In):
     """Algorithm 2's method and budgets for every leg of a mission (``HomotopyParams``)."""
 
-    method: Literal["default", "yen"] | None = None
+    method: Literal["default", "yen"] | None = Field(
+        default=None, description="enumeration method; yen only where TCFPP_ALLOW_YEN is on"
+    )
     k: int | None = Field(default=None, ge=1, le=500, description="Yen's k (method yen)")
-    grid_resolution: float | None = Field(default=None, description="[m], method yen")
-    quad_segs: int | None = None
-    bound_margin: float | None = Field(default=None, description="[m]")
-    max_expansions: int | None = Field(default=None, ge=1, le=100_000)
-    max_candidates: int | None = Field(default=None, ge=1, le=500)
+    grid_resolution: float | None = Field(
+        default=None, description="grid resolution [m], method yen"
+    )
+    quad_segs: int | None = Field(
+        default=None, description="segments per quarter circle of the inflated obstacles"
+    )
+    bound_margin: float | None = Field(
+        default=None, description="slack added to the enumeration's length bound [m]"
+    )
+    max_expansions: int | None = Field(
+        default=None, ge=1, le=100_000, description="search budget [expanded states]"
+    )
+    max_candidates: int | None = Field(
+        default=None, ge=1, le=500, description="most classes examined"
+    )
 
 
 class MissionIn(_In):
     """The body of ``POST /v1/missions``: a map (inline), a robot, a cable and a start."""
 
-    map: MapIn | None = None
+    map: MapIn | None = Field(default=None, description="the map, inline")
     map_id: str | None = Field(default=None, max_length=200, description="a stored map")
-    robot: RobotIn | None = None
-    cable: CableIn
-    start: PoseIn
-    planner: PlannerIn | None = None
-    name: str | None = Field(default=None, max_length=200)
-    description: str | None = Field(default=None, max_length=2000)
+    robot: RobotIn | None = Field(default=None, description="the robot; default radius 0.5 m")
+    cable: CableIn = Field(description="the cable at the start")
+    start: PoseIn = Field(description="the robot's start pose")
+    planner: PlannerIn | None = Field(
+        default=None, description="Algorithm 2's method and budgets for every leg"
+    )
+    name: str | None = Field(default=None, max_length=200, description="a name for people")
+    description: str | None = Field(
+        default=None, max_length=2000, description="a description for people"
+    )
 
     def to_core(self) -> dict[str, Any]:
         """The decoded-JSON form the core validates."""
@@ -179,14 +246,14 @@ class MissionIn(_In):
 class GoalIn(_In):
     """A goal position [m]."""
 
-    x: float
-    y: float
+    x: float = Field(description="[m]")
+    y: float = Field(description="[m]")
 
 
 class LegIn(_In):
     """The body of ``POST /v1/missions/{id}/legs``."""
 
-    goal: GoalIn
+    goal: GoalIn = Field(description="the leg's goal")
     h_signature: list[int] | None = Field(
         default=None,
         max_length=200,
@@ -223,73 +290,161 @@ class ProgressIn(_In):
         return self.model_dump(mode="json", exclude_none=True)
 
 
+# ---------------------------------------------------------------------------------------
+# Answers that name the inputs above (the others are in api.responses)
+# ---------------------------------------------------------------------------------------
+
+
 class _Out(BaseModel):
     model_config = ConfigDict(extra="allow")
-
-
-class ProgressOut(_Out):
-    """Training progress (the worker writes it at least every 2 s)."""
-
-    timesteps: int
-    total_timesteps: int
-    fraction: float
-    episodes: int
-    mean_episode_reward: float | None = None
-    goal_reached_rate: float | None = None
-    eta_s: float | None = None
-    stage: str | None = Field(
-        default=None,
-        description="queued, reference, training, planning or done",
-    )
 
 
 class TrainingJobOut(_Out):
     """A training job."""
 
-    id: str
-    status: Literal["queued", "running", "succeeded", "failed", "cancelled"]
-    created_at: str
-    updated_at: str
-    started_at: str | None
-    finished_at: str | None
-    attempts: int
-    redeliveries: int
-    cancel_requested: bool
-    training: dict[str, Any]
-    progress: ProgressOut
-    reference_path: dict[str, Any] | None
-    result: dict[str, Any] | None
-    error: dict[str, Any] | None
-    links: dict[str, str]
+    id: str = Field(description="the job's id (job_<32 hex>)")
+    status: Literal["queued", "running", "succeeded", "failed", "cancelled"] = Field(
+        description="its state"
+    )
+    created_at: str = Field(description="when it was submitted (ISO 8601, UTC)")
+    updated_at: str = Field(description="its last state change (ISO 8601, UTC)")
+    started_at: str | None = Field(description="when its first attempt began")
+    finished_at: str | None = Field(description="when it ended")
+    attempts: int = Field(description="attempts begun (a worker lost mid-run adds one)")
+    redeliveries: int = Field(description="times its message was delivered again")
+    cancel_requested: bool = Field(description="a cancel was asked for")
+    heartbeat_at: str | None = Field(
+        default=None, description="the running attempt's last heartbeat (ISO 8601, UTC)"
+    )
+    time_limit_s: float | None = Field(default=None, description="its time limit [s]")
+    training: TrainingParamsOut = Field(description="the DQN settings it trains with")
+    progress: TrainingProgressOut = Field(description="training progress")
+    reference_path: ReferencePathOut | None = Field(
+        description="Algorithm 2's answer for its problem, planned at submission"
+    )
+    result: JobResultOut | None = Field(description="once succeeded: the plan and policy")
+    error: JobErrorOut | None = Field(description="once failed: why")
+    problem: ProblemOut | None = Field(
+        default=None, description="the submitted problem (on GET of one job)"
+    )
+    links: dict[str, str] = Field(
+        description="self; once succeeded: policy and policy_download (URL paths)"
+    )
 
 
 class TrainingJobList(_Out):
     """A page of jobs, newest first."""
 
-    items: list[TrainingJobOut]
-    next_page_token: str | None
+    items: list[TrainingJobOut] = Field(description="the jobs of this page")
+    next_page_token: str | None = Field(
+        description="pass it as page_token for the next page; null on the last"
+    )
 
 
 class PolicyOut(_Out):
     """A stored policy (the zip is at ``links.download``)."""
 
-    id: str
-    job_id: str
-    sha256: str
-    size_bytes: int
-    created_at: str
-    links: dict[str, str]
+    id: str = Field(description="the policy's id")
+    job_id: str = Field(description="the training job that made it")
+    sha256: str = Field(description="SHA-256 of the zip (hex)")
+    size_bytes: int = Field(description="size of the zip [bytes]")
+    created_at: str = Field(description="when it was stored (ISO 8601, UTC)")
+    format: str | None = Field(default=None, description="the metadata format")
+    algorithm: str | None = Field(default=None, description="DQN")
+    problem_hash: str | None = Field(default=None, description="hash of its problem")
+    training: dict[str, Any] | None = Field(
+        default=None, description="the DQN settings it was trained with"
+    )
+    seed: int | None = Field(default=None, description="its seed")
+    timesteps: int | None = Field(default=None, description="steps it was trained for")
+    reference_path: list[list[float]] | None = Field(
+        default=None, description="the reference path it followed [m]"
+    )
+    versions: dict[str, str] | None = Field(
+        default=None, description="package versions it was trained with"
+    )
+    links: dict[str, str] = Field(description="self, download, rollout, job (URL paths)")
+
+
+class LegPlanOut(ReferencePathOut):
+    """A mission leg's plan: the reference-path answer for the leg, its goal, its guide
+    and, when refused, the unwinding advice."""
+
+    goal: GoalIn = Field(description="the leg's goal")
+    requested_h_signature: list[int] | None = Field(
+        description="the class asked for; null: Algorithm 2 chose"
+    )
+    guide: list[list[float]] | None = Field(description="the path to drive [m]")
+    advice: dict[str, Any] | None = Field(
+        description="when refused: the unwinding advice (kind, message, via_point, ...)"
+    )
+
+
+class LegAnswerOut(LegPlanOut):
+    """The answer of ``POST /v1/missions/{id}/legs``."""
+
+    mission_id: str = Field(description="the mission")
+    version: int = Field(description="the mission's version after the call")
+    leg: int | None = Field(default=None, description="the new leg's index; null if refused")
+    training_job: dict[str, Any] | None = Field(
+        default=None, description="the leg's training job (id, status, links), if asked"
+    )
+
+
+class CableStateOut(_Out):
+    """The cable at one moment."""
+
+    base: list[float] = Field(description="[x, y] [m]")
+    length: float = Field(description="the cable's length L [m]")
+    nodes: list[list[float]] = Field(description="its shape, base first [m]")
+    h_signature: list[int] = Field(description="its class")
+    taut_length: float = Field(description="its taut (shortest in class) length [m]")
+    taut_exact: bool = Field(description="taut_length is exact (not an upper bound)")
+    remaining_length: float = Field(description="L − taut_length [m]")
+    deployed_length: float = Field(description="length of nodes [m]")
+    shape: str = Field(description="where nodes came from (initial, simulated, ...)")
+
+
+class MissionStateOut(_Out):
+    """A mission state: the robot's pose and the cable."""
+
+    pose: list[float] = Field(description="[x, y, θ] ([m], [rad])")
+    cable: CableStateOut = Field(description="the cable")
+
+
+class LegOut(_Out):
+    """A mission leg."""
+
+    index: int = Field(description="its position in legs")
+    goal: GoalIn | None = Field(description="its goal; null for a reported move")
+    status: str = Field(description="planned, driving or driven")
+    start_state: int = Field(description="index of the state it starts from")
+    end_state: int | None = Field(description="index of the state after it")
+    driven_by: str | None = Field(description="how it was driven (reported, assumed)")
+    plan: dict[str, Any] | None = Field(description="its plan (as LegPlanOut)")
+    guide: list[list[float]] = Field(description="the path the default drive tracks [m]")
+    reports: list[dict[str, Any]] = Field(description="its progress reports")
+    training_job: dict[str, Any] | None = Field(
+        default=None, description="its training job (id, status, links), if any"
+    )
 
 
 class MissionOut(_Out):
     """A mission: its legs, every state, and the cable over time."""
 
-    id: str
-    version: int
-    created_at: str
-    updated_at: str
-    state: dict[str, Any]
-    open_leg: int | None
-    legs: list[dict[str, Any]]
-    history: list[dict[str, Any]]
-    links: dict[str, str]
+    id: str = Field(description="the mission's id")
+    version: int = Field(description="bumped on every change")
+    created_at: str = Field(description="ISO 8601, UTC")
+    updated_at: str = Field(description="ISO 8601, UTC")
+    problem: dict[str, Any] | None = Field(
+        default=None, description="the creation problem (map, robot, start, cable)"
+    )
+    planner: dict[str, Any] | None = Field(default=None, description="the planner settings")
+    state: MissionStateOut = Field(description="the current state")
+    open_leg: int | None = Field(description="index of the leg being driven, if any")
+    legs: list[LegOut] = Field(description="the legs, in order")
+    history: list[dict[str, Any]] = Field(
+        description="one row per state: pose, class, taut, deployed, remaining length"
+    )
+    states: list[MissionStateOut] | None = Field(default=None, description="every state")
+    links: dict[str, str] = Field(description="self, legs, progress, picture (URL paths)")

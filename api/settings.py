@@ -37,6 +37,11 @@ class ApiSettings(ServiceSettings):
     readiness_timeout_s: float = Field(
         default=1.0, gt=0, description="How long /readyz waits for a worker's ping [s]."
     )
+    cors_allowed_origins: Annotated[list[str], NoDecode] = Field(
+        default_factory=list,
+        description="Comma-separated origins (https://console.example.org) whose browser "
+        "pages may call the API (CORS). Empty: CORS off, only same-origin pages.",
+    )
     host: str = Field(default="127.0.0.1", description="Address the API listens on.")
     port: int = Field(default=8000, ge=0, le=65535, description="Port the API listens on.")
     api_workers: int = Field(default=1, ge=1, description="uvicorn worker processes.")
@@ -46,7 +51,7 @@ class ApiSettings(ServiceSettings):
         "(default ~/.local/share/tcfpp).",
     )
 
-    @field_validator("api_keys", mode="before")
+    @field_validator("api_keys", "cors_allowed_origins", mode="before")
     @classmethod
     def _split(cls, value: object) -> object:
         if isinstance(value, str):

@@ -193,3 +193,163 @@ def test_unknown_map_picture_is_404_problem(client: TestClient) -> None:
     r = client.get("/v1/maps/nope?format=png")
     assert r.status_code == 404
     assert r.headers["content-type"].startswith("application/problem+json")
+
+
+# ---------------------------------------------------------------------------------------
+# The OpenAPI document
+# ---------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def openapi(client: TestClient) -> dict[str, Any]:
+    r = client.get("/openapi.json")
+    assert r.status_code == 200
+    doc: dict[str, Any] = r.json()
+    return doc
+
+
+def _operations(doc: dict[str, Any]) -> list[tuple[str, str, dict[str, Any]]]:
+    return [(m, p, op) for p, item in doc["paths"].items() for m, op in item.items()]
+
+
+def test_operation_ids_are_named_by_hand(openapi: dict[str, Any]) -> None:
+    ids = [op["operationId"] for _, _, op in _operations(openapi)]
+    assert len(ids) == len(set(ids))
+    # FastAPI's generated ids look like create_reference_path_v1_reference_paths_post
+    assert not [i for i in ids if re.search(r"_(get|post|put|delete|patch)$|_v1_", i)], ids
+    assert {"plan_reference_path", "evaluate_path", "submit_training_job", "get_map"} <= set(ids)
+
+
+def _undescribed(schema: dict[str, Any], where: str) -> list[str]:
+    out = []
+    for name, prop in schema.get("properties", {}).items():
+        if not prop.get("description"):
+            out.append(f"{where}.{name}")
+    return out
+
+
+def test_every_field_and_parameter_is_described(openapi: dict[str, Any]) -> None:
+    missing = []
+    for name, schema in openapi["components"]["schemas"].items():
+        missing += _undescribed(schema, name)
+    for method, path, op in _operations(openapi):
+        for p in op.get("parameters", []):
+            if not p.get("description"):
+                missing.append(f"{method} {path} {p['name']}")
+    assert not missing, missing
+
+
+def _resolve(doc: dict[str, Any], node: dict[str, Any]) -> dict[str, Any]:
+    while "$ref" in node:
+        node = doc["components"]["schemas"][node["$ref"].rsplit("/", 1)[1]]
+    return node
+
+
+def test_every_response_is_typed(openapi: dict[str, Any]) -> None:
+    loose = []
+    for method, path, op in _operations(openapi):
+        for status, response in op["responses"].items():
+            for media, body in response.get("content", {}).items():
+                if media.startswith("image/") or media in ("application/zip", "text/plain"):
+                    assert body["schema"] == {"type": "string", "format": "binary"} or (
+                        media == "text/plain"
+                    )
+                    continue
+                schema = body.get("schema", {})
+                if schema.get("type") == "array":
+                    schema = schema["items"]
+                target = _resolve(openapi, schema)
+                if not target.get("properties"):
+                    loose.append(f"{method} {path} {status} {media}")
+    assert not loose, loose
+    job = openapi["components"]["schemas"]["TrainingJobOut"]["properties"]
+    refs = {k: str(job[k]) for k in ("result", "error", "reference_path", "progress")}
+    assert "JobResultOut" in refs["result"] and "JobErrorOut" in refs["error"]
+    assert "ReferencePathOut" in refs["reference_path"]
+
+
+@pytest.mark.parametrize("status", ["401", "404", "409", "413", "415", "422", "429", "503"])
+def test_errors_are_declared_as_problem_json(openapi: dict[str, Any], status: str) -> None:
+    for method, path, op in _operations(openapi):
+        if not path.startswith("/v1/"):
+            continue
+        response = op["responses"].get(status)
+        assert response is not None, (method, path, status)
+        content = response["content"]
+        assert list(content) == ["application/problem+json"], (method, path, status)
+        assert content["application/problem+json"]["schema"]["$ref"].endswith("/ProblemDetails")
+        assert content["application/problem+json"]["example"]["status"] == int(status)
+
+
+def test_examples_are_the_bundled_maps(openapi: dict[str, Any]) -> None:
+    op = openapi["paths"]["/v1/reference-paths"]["post"]
+    examples = op["requestBody"]["content"]["application/json"]["examples"]
+    assert examples["dots-1"]["value"] == load_map_dict("dots-1")
+    assert examples["dots-1-s2"]["value"] == load_map_dict("dots-1-s2")
+    answer = op["responses"]["200"]["content"]["application/json"]["example"]
+    assert answer["feasible"] is True and answer["reference_path"][0] == [1.5, 7.5]
+    got = openapi["paths"]["/v1/maps/{name}"]["get"]["responses"]["200"]["content"]
+    assert got["application/json"]["example"] == load_map_dict("dots-1")
+
+
+def test_yen_is_advertised_only_where_it_is_accepted(openapi: dict[str, Any]) -> None:
+    def enums(node: Any) -> list[list[Any]]:
+        if isinstance(node, dict):
+            own = [node["enum"]] if "enum" in node else []
+            return own + [e for v in node.values() for e in enums(v)]
+        if isinstance(node, list):
+            return [e for v in node for e in enums(v)]
+        return []
+
+    assert ["default"] in enums(openapi)
+    assert not [e for e in enums(openapi) if "yen" in e]
+    r = _client().post("/v1/reference-paths?method=yen", json=load_map_dict("two-bars-1"))
+    assert r.status_code == 422 and r.json()["errors"][0]["field"] == "method"
+    with_yen = _client(allow_yen=True)
+    doc = with_yen.get("/openapi.json").json()
+    params = doc["paths"]["/v1/reference-paths"]["post"]["parameters"]
+    method = next(p for p in params if p["name"] == "method")
+    assert method["schema"]["enum"] == ["default", "yen"]
+    assert any(p["name"] == "k" for p in params)
+
+
+# ---------------------------------------------------------------------------------------
+# CORS
+# ---------------------------------------------------------------------------------------
+
+
+def test_cors_is_off_by_default(client: TestClient) -> None:
+    r = client.options(
+        "/v1/maps",
+        headers={"Origin": "https://console.example.org", "Access-Control-Request-Method": "GET"},
+    )
+    assert "access-control-allow-origin" not in r.headers
+    assert (
+        "access-control-allow-origin"
+        not in client.get("/v1/maps", headers={"Origin": "https://console.example.org"}).headers
+    )
+
+
+def test_cors_allows_the_listed_origins_only(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("TCFPP_CORS_ALLOWED_ORIGINS", "https://console.example.org, http://x:1")
+    assert ApiSettings().cors_allowed_origins == ["https://console.example.org", "http://x:1"]
+    c = _client(cors_allowed_origins=["https://console.example.org"])
+    pre = c.options(
+        "/v1/reference-paths",
+        headers={
+            "Origin": "https://console.example.org",
+            "Access-Control-Request-Method": "POST",
+            "Access-Control-Request-Headers": "content-type, authorization",
+        },
+    )
+    assert pre.status_code == 200
+    assert pre.headers["access-control-allow-origin"] == "https://console.example.org"
+    got = c.get("/v1/maps", headers={"Origin": "https://console.example.org"})
+    assert got.headers["access-control-allow-origin"] == "https://console.example.org"
+    other = c.get("/v1/maps", headers={"Origin": "https://evil.example.com"})
+    assert "access-control-allow-origin" not in other.headers
+    denied = c.options(
+        "/v1/maps",
+        headers={"Origin": "https://evil.example.com", "Access-Control-Request-Method": "GET"},
+    )
+    assert denied.status_code == 400

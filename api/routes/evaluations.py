@@ -8,6 +8,7 @@ from fastapi import APIRouter, Depends, Request
 
 from api.deps import Settings, require_json
 from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
+from api.responses import EvaluationOut
 from api.schemas import EvaluationIn
 from services import pictures, planning
 
@@ -17,7 +18,10 @@ router = APIRouter(prefix="/v1/evaluations", tags=["evaluations"])
 @router.post(
     "",
     dependencies=[Depends(require_json)],
+    response_model=EvaluationOut,
+    response_model_exclude_unset=True,
     responses={200: {"content": IMAGE_CONTENT}},
+    operation_id="evaluate_path",
     summary="Evaluate a path",
 )
 def create_evaluation(

@@ -10,17 +10,25 @@ from fastapi.responses import JSONResponse
 from prometheus_client import CONTENT_TYPE_LATEST, generate_latest
 
 from api.deps import Dispatch
+from api.responses import HealthOut, ReadyOut
 
 router = APIRouter(tags=["operations"])
 
 
-@router.get("/healthz", summary="Liveness")
+@router.get("/healthz", response_model=HealthOut, operation_id="get_health", summary="Liveness")
 def healthz() -> dict[str, str]:
     """The process is up."""
     return {"status": "ok"}
 
 
-@router.get("/readyz", summary="Readiness", responses={503: {"description": "not ready"}})
+@router.get(
+    "/readyz",
+    response_model=ReadyOut,
+    response_model_exclude_unset=True,
+    responses={503: {"model": ReadyOut, "description": "not ready"}},
+    operation_id="get_readiness",
+    summary="Readiness",
+)
 def readyz(request: Request, dispatcher: Dispatch) -> Response:
     """Redis answers a ping and at least one worker answers a Celery ping."""
     state = request.app.state
@@ -47,7 +55,13 @@ def readyz(request: Request, dispatcher: Dispatch) -> Response:
     return JSONResponse(body, status_code=code)
 
 
-@router.get("/metrics", summary="Prometheus metrics", response_class=Response)
+@router.get(
+    "/metrics",
+    response_class=Response,
+    responses={200: {"content": {"text/plain": {"schema": {"type": "string"}}}}},
+    operation_id="get_metrics",
+    summary="Prometheus metrics",
+)
 def metrics(request: Request) -> Response:
     """Requests by route, status and latency; jobs by state; queue depth."""
     return Response(generate_latest(request.app.state.registry), media_type=CONTENT_TYPE_LATEST)

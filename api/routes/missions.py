@@ -2,17 +2,18 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Depends, Query, Request, Response
+from fastapi import APIRouter, Depends, Path, Query, Request, Response
 
 from api.deps import Ctx, Dispatch, Settings, Tenant, require_json
 from api.links import with_mission_links
-from api.schemas import LegIn, MissionIn, MissionOut, ProgressIn
+from api.schemas import LegAnswerOut, LegIn, MissionIn, MissionOut, ProgressIn
 from services import missions
 from tcfpp_core.exceptions import InvalidOption
 
 router = APIRouter(prefix="/v1/missions", tags=["missions"])
+MissionId = Annotated[str, Path(description="the mission's id")]
 
 
 @router.post(
@@ -20,6 +21,8 @@ router = APIRouter(prefix="/v1/missions", tags=["missions"])
     status_code=201,
     dependencies=[Depends(require_json)],
     response_model=MissionOut,
+    response_model_exclude_unset=True,
+    operation_id="create_mission",
     summary="Start a mission",
 )
 def create_mission(
@@ -38,11 +41,13 @@ def create_mission(
 @router.get(
     "/{mission_id}",
     response_model=MissionOut,
-    responses={200: {"content": {"image/png": {}}}},
+    response_model_exclude_unset=True,
+    responses={200: {"content": {"image/png": {"schema": {"type": "string", "format": "binary"}}}}},
+    operation_id="get_mission",
     summary="Get a mission (JSON, or its picture)",
 )
 def get_mission(
-    mission_id: str,
+    mission_id: MissionId,
     request: Request,
     ctx: Ctx,
     tenant: Tenant,
@@ -61,11 +66,18 @@ def get_mission(
 @router.post(
     "/{mission_id}/legs",
     dependencies=[Depends(require_json)],
-    responses={201: {"description": "the leg was added"}, 200: {"description": "refused"}},
+    status_code=201,
+    response_model=LegAnswerOut,
+    response_model_exclude_unset=True,
+    responses={
+        201: {"description": "the leg was added"},
+        200: {"model": LegAnswerOut, "description": "refused: feasible false and the advice"},
+    },
+    operation_id="plan_mission_leg",
     summary="Plan the next leg",
 )
 def plan_leg(
-    mission_id: str,
+    mission_id: MissionId,
     body: LegIn,
     response: Response,
     ctx: Ctx,
@@ -96,9 +108,13 @@ def plan_leg(
     "/{mission_id}/progress",
     dependencies=[Depends(require_json)],
     response_model=MissionOut,
+    response_model_exclude_unset=True,
+    operation_id="report_mission_progress",
     summary="Report the robot's progress",
 )
-def report_progress(mission_id: str, body: ProgressIn, ctx: Ctx, tenant: Tenant) -> dict[str, Any]:
+def report_progress(
+    mission_id: MissionId, body: ProgressIn, ctx: Ctx, tenant: Tenant
+) -> dict[str, Any]:
     """The driven poses (optionally a measured cable) advance the cable state; or
     ``planned: true``: the robot drove the open leg's plan. Returns the mission."""
     return with_mission_links(

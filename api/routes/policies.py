@@ -4,19 +4,27 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Body, Request, Response
+from fastapi import APIRouter, Body, Path, Request, Response
 
 from api.deps import Ctx, Tenant, require_json
 from api.links import with_policy_links
 from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
+from api.responses import RolloutOut
 from api.schemas import PolicyOut, RolloutIn
 from services import pictures, policies
 
 router = APIRouter(prefix="/v1/policies", tags=["policies"])
+PolicyId = Annotated[str, Path(description="the policy's id")]
 
 
-@router.get("/{policy_id}", response_model=PolicyOut, summary="Describe a policy")
-def get_policy(policy_id: str, ctx: Ctx, tenant: Tenant) -> dict[str, Any]:
+@router.get(
+    "/{policy_id}",
+    response_model=PolicyOut,
+    response_model_exclude_unset=True,
+    operation_id="get_policy",
+    summary="Describe a policy",
+)
+def get_policy(policy_id: PolicyId, ctx: Ctx, tenant: Tenant) -> dict[str, Any]:
     """Its sha256, size, training parameters and provenance."""
     return with_policy_links(policies.get_policy(ctx, tenant=tenant, policy_id=policy_id))
 
@@ -24,10 +32,16 @@ def get_policy(policy_id: str, ctx: Ctx, tenant: Tenant) -> dict[str, Any]:
 @router.get(
     "/{policy_id}/download",
     response_class=Response,
-    responses={200: {"content": {"application/zip": {}}}},
+    responses={
+        200: {
+            "content": {"application/zip": {"schema": {"type": "string", "format": "binary"}}},
+            "description": "the stable-baselines3 zip",
+        }
+    },
+    operation_id="download_policy",
     summary="Download a policy",
 )
-def download(policy_id: str, ctx: Ctx, tenant: Tenant) -> Response:
+def download(policy_id: PolicyId, ctx: Ctx, tenant: Tenant) -> Response:
     """The stable-baselines3 zip; its sha256 is in the ``Digest``-style headers."""
     data, sha = policies.download_policy(ctx, tenant=tenant, policy_id=policy_id)
     return Response(
@@ -43,11 +57,14 @@ def download(policy_id: str, ctx: Ctx, tenant: Tenant) -> Response:
 
 @router.post(
     "/{policy_id}/rollout",
+    response_model=RolloutOut,
+    response_model_exclude_unset=True,
     responses={200: {"content": IMAGE_CONTENT}},
+    operation_id="rollout_policy",
     summary="Replay a policy",
 )
 def rollout(
-    policy_id: str,
+    policy_id: PolicyId,
     request: Request,
     ctx: Ctx,
     tenant: Tenant,

@@ -8,6 +8,7 @@ from fastapi import APIRouter, Depends, Query, Request
 
 from api.deps import Settings, require_json
 from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
+from api.responses import ReferencePathOut
 from api.schemas import ProblemIn
 from services import pictures, planning
 from tcfpp_core.exceptions import InvalidOption
@@ -20,7 +21,10 @@ router = APIRouter(prefix="/v1/reference-paths", tags=["reference paths"])
 @router.post(
     "",
     dependencies=[Depends(require_json)],
+    response_model=ReferencePathOut,
+    response_model_exclude_unset=True,
     responses={200: {"content": IMAGE_CONTENT}},
+    operation_id="plan_reference_path",
     summary="Plan a reference path",
 )
 def create_reference_path(

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Depends, Header, Query, Request, Response
+from fastapi import APIRouter, Depends, Header, Path, Query, Request, Response
 
 from api.deps import Ctx, Dispatch, Settings, Tenant, require_json
 from api.links import with_job_links
@@ -15,6 +15,7 @@ from services import jobs, pictures
 router = APIRouter(prefix="/v1/training-jobs", tags=["training jobs"])
 
 Status = Literal["queued", "running", "succeeded", "failed", "cancelled"]
+JobId = Annotated[str, Path(description="the job's id (job_<32 hex>)")]
 
 
 @router.post(
@@ -22,6 +23,8 @@ Status = Literal["queued", "running", "succeeded", "failed", "cancelled"]
     status_code=202,
     dependencies=[Depends(require_json)],
     response_model=TrainingJobOut,
+    response_model_exclude_unset=True,
+    operation_id="submit_training_job",
     summary="Submit a training job",
 )
 def submit(
@@ -31,7 +34,13 @@ def submit(
     dispatcher: Dispatch,
     settings: Settings,
     tenant: Tenant,
-    idempotency_key: Annotated[str | None, Header(max_length=200)] = None,
+    idempotency_key: Annotated[
+        str | None,
+        Header(
+            max_length=200,
+            description="the same key and body return the same job instead of a new one",
+        ),
+    ] = None,
 ) -> dict[str, Any]:
     """202 and the queued job; the same ``Idempotency-Key`` and body return the same job."""
     view, created = jobs.submit_job(
@@ -49,13 +58,21 @@ def submit(
     return view
 
 
-@router.get("", response_model=TrainingJobList, summary="List training jobs")
+@router.get(
+    "",
+    response_model=TrainingJobList,
+    response_model_exclude_unset=True,
+    operation_id="list_training_jobs",
+    summary="List training jobs",
+)
 def list_jobs(
     ctx: Ctx,
     tenant: Tenant,
-    status: Status | None = None,
-    limit: Annotated[int, Query(ge=1, le=100)] = 20,
-    page_token: Annotated[str | None, Query(max_length=200)] = None,
+    status: Annotated[Status | None, Query(description="only the jobs in this state")] = None,
+    limit: Annotated[int, Query(ge=1, le=100, description="jobs per page")] = 20,
+    page_token: Annotated[
+        str | None, Query(max_length=200, description="next_page_token of the previous page")
+    ] = None,
 ) -> dict[str, Any]:
     """The caller's jobs, newest first; pass ``next_page_token`` back for the next page."""
     page = jobs.list_jobs(ctx, tenant=tenant, status=status, limit=limit, page_token=page_token)
@@ -65,11 +82,13 @@ def list_jobs(
 @router.get(
     "/{job_id}",
     response_model=TrainingJobOut,
+    response_model_exclude_unset=True,
     responses={200: {"content": IMAGE_CONTENT}},
+    operation_id="get_training_job",
     summary="Get a training job",
 )
 def get_job(
-    job_id: str,
+    job_id: JobId,
     request: Request,
     ctx: Ctx,
     tenant: Tenant,
@@ -84,7 +103,13 @@ def get_job(
     return with_job_links(jobs.get_job(ctx, tenant=tenant, job_id=job_id))
 
 
-@router.delete("/{job_id}", response_model=TrainingJobOut, summary="Cancel a training job")
-def cancel_job(job_id: str, ctx: Ctx, tenant: Tenant) -> dict[str, Any]:
+@router.delete(
+    "/{job_id}",
+    response_model=TrainingJobOut,
+    response_model_exclude_unset=True,
+    operation_id="cancel_training_job",
+    summary="Cancel a training job",
+)
+def cancel_job(job_id: JobId, ctx: Ctx, tenant: Tenant) -> dict[str, Any]:
     """A queued job ends cancelled at once; a running one stops at its next progress check."""
     return with_job_links(jobs.cancel_job(ctx, tenant=tenant, job_id=job_id))

@@ -15,6 +15,8 @@ import httpx
 import pytest
 from service_helpers import ROOT, TINY_PROBLEM, tiny_training, wait_for
 
+from tcfpp_core.learning.params import DQNParams
+
 pytestmark = pytest.mark.service
 
 PROBLEM_JSON = "application/problem+json"
@@ -117,8 +119,9 @@ def test_list_newest_first_filter_and_opaque_page_tokens(make_client: Any, ctx: 
         rec, _ = ctx.jobs.create(
             tenant=tenant,
             problem=TINY_PROBLEM,
-            training={"total_timesteps": 10, "seed": i},
-            reference={},
+            # as submit_job stores them: every DQN setting, no reference path yet
+            training={**DQNParams(total_timesteps=10).to_dict(), "seed": i},
+            reference=None,
             time_limit_s=10.0,
             idempotency_key_hash=None,
             body_hash=str(i),

@@ -1,0 +1,368 @@
+"""Pydantic v2 models of the API's answers: every response has one, so that the OpenAPI
+document types them and client generators can use them.
+
+The services return plain JSON (the core's ``to_dict`` forms); these models only describe
+it. They allow extra fields (``extra="allow"``), so that a field the core adds is passed
+on, not dropped, until it is described here too. Units are in each description.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+__all__ = [
+    "CableAnswerOut",
+    "CandidateOut",
+    "EvaluationOut",
+    "FallbackOut",
+    "FieldErrorOut",
+    "HealthOut",
+    "JobErrorOut",
+    "JobResultOut",
+    "MapSummaryOut",
+    "MetricsOut",
+    "PlanOut",
+    "ProblemDetails",
+    "ReadyOut",
+    "ReferencePathOut",
+    "RolloutOut",
+    "TraceOut",
+    "TraceStepOut",
+    "TrackedMetricsOut",
+    "TrainingParamsOut",
+    "TrainingProgressOut",
+    "TriedOut",
+]
+
+PointOut = Annotated[list[float], Field(min_length=2, max_length=2, description="[x, y] [m]")]
+"""A point [m]."""
+
+PathOut = list[PointOut]
+"""A polyline, first point first [m]."""
+
+HSignatureOut = list[int]
+"""An h-signature: signed 1-based obstacle ids, in the order the rays are crossed."""
+
+
+class _Out(BaseModel):
+    model_config = ConfigDict(extra="allow")
+
+
+# ---------------------------------------------------------------------------------------
+# Errors
+# ---------------------------------------------------------------------------------------
+
+
+class FieldErrorOut(_Out):
+    """One offending field of a request."""
+
+    field: str = Field(
+        description="dotted path of the field (problem.cable.nodes[3]), a header name "
+        "(Content-Type, Idempotency-Key) or 'body'"
+    )
+    message: str = Field(description="what is wrong with it")
+
+
+class ProblemDetails(_Out):
+    """An error (RFC 9457 problem details, ``application/problem+json``)."""
+
+    type: str = Field(description="the problem type, urn:tcfpp:problem:<slug>")
+    title: str = Field(description="short summary of the problem type")
+    status: int = Field(description="the HTTP status code")
+    detail: str = Field(description="what went wrong in this request")
+    instance: str | None = Field(default=None, description="the request path")
+    errors: list[FieldErrorOut] | None = Field(
+        default=None, description="for bad input: each offending field"
+    )
+
+
+# ---------------------------------------------------------------------------------------
+# Maps
+# ---------------------------------------------------------------------------------------
+
+
+class MapSummaryOut(_Out):
+    """A bundled map in the list."""
+
+    name: str = Field(description="the map's name, for GET /v1/maps/{name}")
+    family: str = Field(description="dots, two-bars or complex (paper §6.2)")
+    scenario: int = Field(description="1: cable unreeled from the base; 2: cable deployed")
+    description: str = Field(description="the layout in one sentence")
+
+
+# ---------------------------------------------------------------------------------------
+# Reference paths
+# ---------------------------------------------------------------------------------------
+
+
+class CandidateOut(_Out):
+    """One examined start→goal class (a row of Algorithm 2's loop), in order of length."""
+
+    h_signature: HSignatureOut = Field(description="class of the start→goal path")
+    length: float = Field(description="its shortest robot path's length [m]")
+    cable_h_signature: HSignatureOut = Field(
+        description="class of the cable at the goal: current cable's class ◇ h_signature"
+    )
+    required_cable_length: float | None = Field(
+        description="taut length of that cable [m]; null when not computed"
+    )
+    feasible: bool = Field(description="required_cable_length < cable length")
+    required_cable_length_at_least: float | None = Field(
+        default=None,
+        description="when required_cable_length is null for an infeasible candidate: a "
+        "lower bound on it [m]",
+    )
+
+
+class CableAnswerOut(_Out):
+    """The cable at the goal and now."""
+
+    h_signature: HSignatureOut | None = Field(
+        description="class of the cable at the goal when following the reference path"
+    )
+    required_length: float | None = Field(description="taut length of that cable [m]")
+    length: float = Field(description="the cable's length L [m]")
+    current_h_signature: HSignatureOut = Field(description="class of the current cable")
+    current_taut_length: float | None = Field(
+        description="taut length of the current cable [m]; null when its search ran out of budget"
+    )
+    remaining_length: float | None = Field(
+        default=None, description="mission legs: cable left after the leg, L − required [m]"
+    )
+
+
+class ReferencePathOut(_Out):
+    """The answer of Algorithm 2: whether the goal is reachable with this cable, and the
+    reference path."""
+
+    feasible: bool = Field(description="a class was found whose taut cable is shorter than L")
+    method: str = Field(description="the enumeration method used (default or yen)")
+    reference_path: PathOut | None = Field(
+        description="the chosen path, start first, goal last [m]; null when infeasible"
+    )
+    length: float | None = Field(description="its length [m]")
+    h_signature: HSignatureOut | None = Field(description="its class")
+    cable: CableAnswerOut = Field(description="the cable at the goal and now")
+    candidates: list[CandidateOut] = Field(description="every examined class")
+    message: str | None = Field(description="the advice when infeasible")
+    complete: bool = Field(
+        description="the search covered every class within search_bound (false: a budget ran out)"
+    )
+    search_bound: float | None = Field(description="the enumeration's length bound [m]")
+    proof: Literal["exhaustive", "bounded"] | None = Field(
+        default=None,
+        description="when infeasible: exhaustive (no class fits even a thin path) or "
+        "bounded (see thin_only_classes)",
+    )
+    thin_only_classes: list[HSignatureOut] = Field(
+        default_factory=list,
+        description="classes feasible for a thin path with no robot path within search_bound",
+    )
+
+
+# ---------------------------------------------------------------------------------------
+# Evaluations
+# ---------------------------------------------------------------------------------------
+
+
+class TrackedMetricsOut(_Out):
+    """The §6.2 metrics of a tracked path."""
+
+    path_length: float = Field(description="L_path: length of the evaluated path [m]")
+    n_co_per_min: float = Field(description="N_co: cable–obstacle contacts per minute (Eq. 8)")
+    n_cr_per_min: float = Field(description="N_cr: cable–robot contacts per minute (Eq. 9)")
+    time_s: float = Field(description="simulated tracking time [s]")
+    cable_length_used: float = Field(description="largest deployed cable length [m]")
+    tether_limit_events: int = Field(description="times the full cable length held the robot")
+    steps: int = Field(description="simulation steps (Δt each)")
+    n_co_steps: int = Field(description="steps with a cable–obstacle contact")
+    n_cr_steps: int = Field(description="steps with a cable–robot contact")
+    robot_obstacle_steps: int = Field(description="steps with the robot in an obstacle")
+    out_of_map_steps: int = Field(description="steps with the robot outside the map")
+    tracked_length: float = Field(description="distance driven by the robot centre [m]")
+    final_pose: list[float] = Field(
+        min_length=3, max_length=3, description="[x [m], y [m], θ [rad]] at the end"
+    )
+
+
+class MetricsOut(TrackedMetricsOut):
+    """The §6.2 metrics and how tracking ended."""
+
+    reached_goal: bool = Field(description="the robot reached the problem's goal")
+    reached_path_end: bool = Field(description="the robot reached the path's last point")
+    termination: Literal["goal", "path_end", "time_limit", "tether_limit"] = Field(
+        description="why tracking stopped"
+    )
+
+
+class TraceStepOut(_Out):
+    """One recorded step."""
+
+    t: float = Field(description="simulated time [s]")
+    pose: list[float] = Field(min_length=3, max_length=3, description="[x, y, θ] ([m], [rad])")
+    cable: PathOut = Field(description="cable nodes, base first, attachment point last [m]")
+    cable_obstacle: bool = Field(description="a cable–obstacle contact (Eq. 8)")
+    cable_robot: bool = Field(description="a cable–robot contact (Eq. 9)")
+    robot_obstacle: bool = Field(description="the robot overlaps an obstacle")
+    out_of_map: bool = Field(description="the robot is outside the map")
+    tether_limit: bool = Field(description="the full cable length holds the robot")
+
+
+class TraceOut(_Out):
+    """The per-step trace of a tracking run."""
+
+    dt: float = Field(description="simulation step Δt [s]")
+    robot_radius: float = Field(description="[m]")
+    attach_offset: float = Field(description="cable attachment behind the centre [m]")
+    link_length: float = Field(description="length of one cable link [m]")
+    cable_length: float = Field(description="the cable's length L [m]")
+    stride: int = Field(description="every stride-th step is recorded")
+    steps: list[TraceStepOut] = Field(description="the initial state, then recorded steps")
+
+
+class EvaluationOut(_Out):
+    """A path tracked with pure pursuit (paper §6.2), and its metrics."""
+
+    metrics: MetricsOut = Field(description="the §6.2 metrics")
+    final_cable: PathOut = Field(description="cable nodes at the end, base first [m]")
+    trace: TraceOut | None = Field(description="the per-step trace, if record_trace")
+
+
+# ---------------------------------------------------------------------------------------
+# Training jobs, plans and rollouts
+# ---------------------------------------------------------------------------------------
+
+
+class TrainingParamsOut(_Out):
+    """The DQN settings of a job (paper Table 1 defaults for those not given)."""
+
+    total_timesteps: int = Field(description="training budget [environment steps]")
+    learning_rate: float = Field(description="Adam learning rate")
+    gamma: float = Field(description="discount factor γ")
+    buffer_size: int = Field(description="replay buffer size [transitions]")
+    batch_size: int = Field(description="minibatch size [transitions]")
+    target_update_interval: int = Field(description="target network update period [steps]")
+    learning_starts: int = Field(description="steps before learning starts")
+    exploration_fraction: float = Field(description="fraction of the budget ε decays over")
+    exploration_initial_eps: float = Field(description="initial ε")
+    exploration_final_eps: float = Field(description="final ε")
+    net_arch: list[int] = Field(description="hidden layer widths of the Q-network")
+    train_freq: int = Field(description="environment steps per gradient update round")
+    gradient_steps: int = Field(description="gradient steps per round")
+    max_grad_norm: float = Field(description="gradient clipping norm")
+    torch_threads: int | None = Field(default=None, description="chosen by the worker")
+    device: str | None = Field(default=None, description="chosen by the worker (cpu)")
+    seed: int = Field(description="seed of everything")
+
+
+class TrainingProgressOut(_Out):
+    """Training progress (the worker writes it at least every 2 s)."""
+
+    timesteps: int = Field(description="environment steps done")
+    total_timesteps: int = Field(description="the budget [steps]")
+    fraction: float = Field(description="timesteps / total_timesteps")
+    episodes: int = Field(description="episodes finished")
+    mean_episode_reward: float | None = Field(
+        default=None, description="mean return of the recent episodes"
+    )
+    goal_reached_rate: float | None = Field(
+        default=None, description="share of the recent episodes that reached the goal"
+    )
+    elapsed_s: float | None = Field(default=None, description="training time so far [s]")
+    steps_per_s: float | None = Field(default=None, description="mean speed [steps/s]")
+    eta_s: float | None = Field(default=None, description="estimated remaining time [s]")
+    stage: str | None = Field(
+        default=None, description="queued, reference, training, planning or done"
+    )
+    updated_at: float | None = Field(
+        default=None, description="when the worker wrote it [Unix time, s]"
+    )
+
+
+class TriedOut(_Out):
+    """A policy tried as the plan."""
+
+    source: str = Field(description="final, or snapshot@N (the greedy snapshot at step N)")
+    rollout_steps: int = Field(description="steps of its greedy rollout")
+    rollout_end: str = Field(description="goal, collision or step_limit")
+    tracking_reaches_goal: bool = Field(description="tracking its planned path reaches the goal")
+    verdict: str = Field(description="chosen, or why not")
+
+
+class FallbackOut(_Out):
+    """What to drive instead when no policy's plan reaches the goal."""
+
+    kind: str = Field(description="guide: the reference class drawn with room to spare")
+    path: PathOut = Field(description="its waypoints [m]")
+    reached_goal: bool = Field(description="tracking it reaches the goal")
+    termination: str = Field(description="why its tracking stopped")
+    metrics: TrackedMetricsOut = Field(description="its tracked metrics")
+
+
+class PlanOut(_Out):
+    """A learned plan: the planned path and what tracking it gives."""
+
+    outcome: str = Field(description="whether tracking the planned path reaches the goal")
+    summary: str = Field(description="one line for people: what the plan is worth")
+    reached_goal: bool = Field(description="tracking the planned path reaches the goal")
+    plan_source: str = Field(description="final, snapshot@N, or none (no plan reaches)")
+    termination: str = Field(description="why tracking the planned path stopped")
+    planned_path: PathOut = Field(description="the plan's waypoints, start first [m]")
+    metrics: TrackedMetricsOut = Field(description="tracked metrics of planned_path")
+    h_signature: HSignatureOut = Field(description="class of planned_path")
+    advice: str | None = Field(description="what to do instead when the plan fails")
+    fallback: FallbackOut | None = Field(description="set when reached_goal is false")
+    tried: list[TriedOut] = Field(description="the policies tried, in order")
+    reference_path: PathOut = Field(description="Algorithm 2's reference path [m]")
+    reference_h_signature: HSignatureOut = Field(description="its class")
+    training_path: PathOut = Field(description="the path the reward followed [m]")
+    guide_path: PathOut = Field(description="the guide: the reference class with room [m]")
+    training: TrainingProgressOut | None = Field(
+        default=None, description="the last training progress (absent for a replay)"
+    )
+
+
+class JobResultOut(PlanOut):
+    """A succeeded job's result: its plan and the stored policy."""
+
+    policy_id: str = Field(description="the trained policy, at /v1/policies/{policy_id}")
+    policy_sha256: str = Field(description="SHA-256 of the policy zip (hex)")
+    policy_size_bytes: int = Field(description="size of the policy zip [bytes]")
+
+
+class JobErrorOut(_Out):
+    """Why a job failed."""
+
+    type: str = Field(
+        description="time_limit, a core error (InvalidProblem, ...), or the exception's name"
+    )
+    message: str = Field(description="what went wrong")
+    field: str | None = Field(default=None, description="the offending field, if any")
+
+
+class RolloutOut(PlanOut):
+    """A stored policy replayed greedily: its plan."""
+
+    policy_id: str = Field(description="the replayed policy")
+
+
+# ---------------------------------------------------------------------------------------
+# Operations
+# ---------------------------------------------------------------------------------------
+
+
+class HealthOut(_Out):
+    """Liveness."""
+
+    status: Literal["ok"] = Field(description="always ok while the process answers")
+
+
+class ReadyOut(_Out):
+    """Readiness: Redis and at least one worker answer."""
+
+    status: Literal["ready", "not ready"] = Field(description="the verdict")
+    checks: dict[str, Any] = Field(
+        description="redis (bool), workers (how many answered a ping), and errors if any"
+    )
