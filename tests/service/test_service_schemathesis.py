@@ -1,4 +1,6 @@
-"""Property-based requests generated from our OpenAPI document (schemathesis): never a 500.
+"""Property-based requests generated from our OpenAPI document (schemathesis): never a 500,
+and every answer, the error answers included, conforms to the document: a declared status,
+a declared content type, a body that validates against its schema.
 
 Bounded: a few examples per operation. The app under test has a key prefix of its own
 with no worker reading its queue, a tiny timestep limit and few obstacles, so a generated
@@ -15,6 +17,12 @@ import pytest
 import redis
 import schemathesis
 from hypothesis import HealthCheck, settings
+from schemathesis.checks import not_a_server_error
+from schemathesis.specs.openapi.checks import (
+    content_type_conformance,
+    response_schema_conformance,
+    status_code_conformance,
+)
 from service_helpers import REDIS_HOST, REDIS_PORT
 
 from api.app import create_app
@@ -40,6 +48,13 @@ app = create_app(
 )
 schema = schemathesis.openapi.from_asgi("/openapi.json", app)
 
+_CHECKS = [
+    not_a_server_error,
+    status_code_conformance,
+    content_type_conformance,
+    response_schema_conformance,
+]
+
 
 @pytest.fixture(scope="module", autouse=True)
 def _cleanup() -> Iterator[None]:
@@ -64,3 +79,4 @@ def test_generated_requests_never_get_a_server_error(case: Any) -> None:
     assert response.status_code < 500, (case.method, case.path, response.text[:500])
     if response.status_code >= 400:
         assert response.headers["content-type"][0].startswith("application/problem+json")
+    case.validate_response(response, checks=_CHECKS)
