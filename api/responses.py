@@ -8,7 +8,7 @@ on, not dropped, until it is described here too. Units are in each description.
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -25,6 +25,7 @@ __all__ = [
     "MetricsOut",
     "PlanOut",
     "ProblemDetails",
+    "ReadyChecksOut",
     "ReadyOut",
     "ReferencePathOut",
     "RolloutOut",
@@ -254,7 +255,7 @@ class TrainingParamsOut(_Out):
     max_grad_norm: float = Field(description="gradient clipping norm")
     torch_threads: int | None = Field(default=None, description="chosen by the worker")
     device: str | None = Field(default=None, description="chosen by the worker (cpu)")
-    seed: int = Field(description="seed of everything")
+    seed: int | None = Field(default=None, description="seed of everything")
 
 
 class TrainingProgressOut(_Out):
@@ -359,10 +360,17 @@ class HealthOut(_Out):
     status: Literal["ok"] = Field(description="always ok while the process answers")
 
 
+class ReadyChecksOut(_Out):
+    """The readiness checks."""
+
+    redis: bool = Field(description="Redis answered a ping")
+    workers: int = Field(description="workers that answered a Celery ping")
+    redis_error: str | None = Field(default=None, description="why Redis did not answer")
+    workers_error: str | None = Field(default=None, description="why no worker answered")
+
+
 class ReadyOut(_Out):
     """Readiness: Redis and at least one worker answer."""
 
     status: Literal["ready", "not ready"] = Field(description="the verdict")
-    checks: dict[str, Any] = Field(
-        description="redis (bool), workers (how many answered a ping), and errors if any"
-    )
+    checks: ReadyChecksOut = Field(description="what was checked")

@@ -19,11 +19,14 @@ from api.responses import (
 )
 
 __all__ = [
+    "AdviceOut",
     "CableIn",
     "CableStateOut",
     "EvaluationIn",
+    "HistoryRowOut",
     "LegAnswerOut",
     "LegIn",
+    "LegJobOut",
     "LegOut",
     "LegPlanOut",
     "MapIn",
@@ -31,10 +34,12 @@ __all__ = [
     "MissionOut",
     "MissionStateOut",
     "PlannerIn",
+    "PlannerOut",
     "PolicyOut",
     "ProblemIn",
     "ProblemOut",
     "ProgressIn",
+    "ReportOut",
     "RolloutIn",
     "TrainingIn",
     "TrainingJobIn",
@@ -352,7 +357,7 @@ class PolicyOut(_Out):
     format: str | None = Field(default=None, description="the metadata format")
     algorithm: str | None = Field(default=None, description="DQN")
     problem_hash: str | None = Field(default=None, description="hash of its problem")
-    training: dict[str, Any] | None = Field(
+    training: TrainingParamsOut | None = Field(
         default=None, description="the DQN settings it was trained with"
     )
     seed: int | None = Field(default=None, description="its seed")
@@ -366,6 +371,69 @@ class PolicyOut(_Out):
     links: dict[str, str] = Field(description="self, download, rollout, job (URL paths)")
 
 
+class AdviceOut(_Out):
+    """What to do when a leg is refused: a via-point that unwinds the cable, or the nearest
+    reachable point."""
+
+    kind: str = Field(description="via_point, nearest_reachable, or none")
+    message: str = Field(description="the advice for people")
+    cable_length: float = Field(description="the cable's length L [m]")
+    min_required_length: float | None = Field(
+        description="the least cable length any examined class needs [m]"
+    )
+    via_point: list[float] | None = Field(description="via_point: the point [x, y] [m]")
+    h_signature: list[int] | None = Field(description="via_point: class of the return leg")
+    unwound: list[int] = Field(description="via_point: the cable letters the return undoes")
+    via_cable_h_signature: list[int] | None = Field(
+        description="via_point: the cable's class there"
+    )
+    via_required_length: float | None = Field(description="via_point: taut cable there [m]")
+    via_path: list[list[float]] = Field(description="via_point: the return leg's path [m]")
+    then_h_signature: list[int] | None = Field(
+        description="via_point: class of the path via-point→goal"
+    )
+    then_required_length: float | None = Field(
+        description="via_point: the cable it needs at the goal [m]"
+    )
+    point: list[float] | None = Field(description="nearest_reachable: the point [m]")
+    distance_to_goal: float | None = Field(description="nearest_reachable: [m]")
+    checks: int = Field(description="Algorithm 2 runs made")
+
+
+class LegJobOut(_Out):
+    """A leg's training job, or why it could not be submitted."""
+
+    id: str | None = Field(default=None, description="the job's id")
+    error: JobErrorOut | None = Field(default=None, description="why it was not submitted")
+    job: dict[str, Any] | None = Field(
+        default=None, description="the job as GET /v1/training-jobs/{id} returns it"
+    )
+    links: dict[str, str] | None = Field(default=None, description="self (URL path)")
+
+
+class ReportOut(_Out):
+    """A progress report of a leg."""
+
+    source: str = Field(description="reported (poses sent) or assumed (the plan driven)")
+    track: list[list[float]] = Field(description="the driven poses [x, y, θ] ([m], [rad])")
+    measured: bool = Field(description="a measured cable came with it")
+    state: int = Field(description="index of the state after it")
+    termination: str | None = Field(description="assumed: how the simulated tracking ended")
+
+
+class HistoryRowOut(_Out):
+    """The cable at one state of a mission."""
+
+    state: int = Field(description="index in states")
+    leg: int | None = Field(description="the leg that led to it")
+    pose: list[float] = Field(description="[x, y, θ] ([m], [rad])")
+    h_signature: list[int] = Field(description="the cable's class")
+    taut_length: float = Field(description="[m]")
+    deployed_length: float = Field(description="[m]")
+    remaining_length: float = Field(description="L − taut_length [m]")
+    shape: str = Field(description="where the cable's shape came from")
+
+
 class LegPlanOut(ReferencePathOut):
     """A mission leg's plan: the reference-path answer for the leg, its goal, its guide
     and, when refused, the unwinding advice."""
@@ -375,9 +443,7 @@ class LegPlanOut(ReferencePathOut):
         description="the class asked for; null: Algorithm 2 chose"
     )
     guide: list[list[float]] | None = Field(description="the path to drive [m]")
-    advice: dict[str, Any] | None = Field(
-        description="when refused: the unwinding advice (kind, message, via_point, ...)"
-    )
+    advice: AdviceOut | None = Field(description="when refused: the unwinding advice")
 
 
 class LegAnswerOut(LegPlanOut):
@@ -386,8 +452,8 @@ class LegAnswerOut(LegPlanOut):
     mission_id: str = Field(description="the mission")
     version: int = Field(description="the mission's version after the call")
     leg: int | None = Field(default=None, description="the new leg's index; null if refused")
-    training_job: dict[str, Any] | None = Field(
-        default=None, description="the leg's training job (id, status, links), if asked"
+    training_job: LegJobOut | None = Field(
+        default=None, description="the leg's training job, if asked for"
     )
 
 
@@ -421,12 +487,22 @@ class LegOut(_Out):
     start_state: int = Field(description="index of the state it starts from")
     end_state: int | None = Field(description="index of the state after it")
     driven_by: str | None = Field(description="how it was driven (reported, assumed)")
-    plan: dict[str, Any] | None = Field(description="its plan (as LegPlanOut)")
+    plan: LegPlanOut | None = Field(description="its plan")
     guide: list[list[float]] = Field(description="the path the default drive tracks [m]")
-    reports: list[dict[str, Any]] = Field(description="its progress reports")
-    training_job: dict[str, Any] | None = Field(
-        default=None, description="its training job (id, status, links), if any"
-    )
+    reports: list[ReportOut] = Field(description="its progress reports")
+    training_job: LegJobOut | None = Field(default=None, description="its training job, if any")
+
+
+class PlannerOut(_Out):
+    """Algorithm 2's method and budgets (``HomotopyParams``)."""
+
+    method: str = Field(description="default or yen")
+    k: int = Field(description="Yen's k")
+    grid_resolution: float = Field(description="grid resolution of method yen [m]")
+    quad_segs: int = Field(description="segments per quarter circle of inflated obstacles")
+    bound_margin: float = Field(description="slack of the enumeration's length bound [m]")
+    max_expansions: int = Field(description="search budget [expanded states]")
+    max_candidates: int = Field(description="most classes examined")
 
 
 class MissionOut(_Out):
@@ -437,14 +513,12 @@ class MissionOut(_Out):
     created_at: str = Field(description="ISO 8601, UTC")
     updated_at: str = Field(description="ISO 8601, UTC")
     problem: dict[str, Any] | None = Field(
-        default=None, description="the creation problem (map, robot, start, cable)"
+        default=None, description="the creation problem (map, robot, start, cable), as sent"
     )
-    planner: dict[str, Any] | None = Field(default=None, description="the planner settings")
+    planner: PlannerOut | None = Field(default=None, description="the planner settings")
     state: MissionStateOut = Field(description="the current state")
     open_leg: int | None = Field(description="index of the leg being driven, if any")
     legs: list[LegOut] = Field(description="the legs, in order")
-    history: list[dict[str, Any]] = Field(
-        description="one row per state: pose, class, taut, deployed, remaining length"
-    )
+    history: list[HistoryRowOut] = Field(description="the cable over time, one row per state")
     states: list[MissionStateOut] | None = Field(default=None, description="every state")
     links: dict[str, str] = Field(description="self, legs, progress, picture (URL paths)")

@@ -125,13 +125,13 @@ def get_mission(ctx: ServiceContext, *, tenant: str, mission_id: str) -> dict[st
     return mission_view(ctx.missions.get(mission_id, tenant))
 
 
-def mission_png(ctx: ServiceContext, *, tenant: str, mission_id: str) -> bytes:
-    """``GET /v1/missions/{id}?format=png``: the picture of the whole mission."""
+def mission_png(ctx: ServiceContext, *, tenant: str, mission_id: str, fmt: str = "png") -> bytes:
+    """``GET /v1/missions/{id}?format=png|svg``: the picture of the whole mission."""
     from tcfpp_core.viz.mission import render_mission_png
 
     mission = mission_from_dict(ctx.missions.get(mission_id, tenant).doc)
     with CPU_SLOT:
-        return render_mission_png(mission)
+        return render_mission_png(mission, fmt=fmt)
 
 
 def _update(

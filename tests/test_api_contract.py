@@ -245,6 +245,22 @@ def _resolve(doc: dict[str, Any], node: dict[str, Any]) -> dict[str, Any]:
     return node
 
 
+def _free_form(doc: dict[str, Any]) -> list[str]:
+    """``Schema.field`` of every answer field typed as an object of anything."""
+    out = []
+    for name, schema in doc["components"]["schemas"].items():
+        if not name.endswith("Out") and name != "ProblemDetails":
+            continue
+        for field, prop in schema.get("properties", {}).items():
+            for alt in prop.get("anyOf", [prop]):
+                node = alt.get("items", alt) if alt.get("type") == "array" else alt
+                if node.get("type") == "object" and not node.get("properties"):
+                    extra = node.get("additionalProperties", True)
+                    if extra is True or extra == {}:
+                        out.append(f"{name}.{field}")
+    return out
+
+
 def test_every_response_is_typed(openapi: dict[str, Any]) -> None:
     loose = []
     for method, path, op in _operations(openapi):
@@ -262,6 +278,9 @@ def test_every_response_is_typed(openapi: dict[str, Any]) -> None:
                 if not target.get("properties"):
                     loose.append(f"{method} {path} {status} {media}")
     assert not loose, loose
+    # no free-form object inside an answer either, but these two, described as copies
+    free = sorted(_free_form(openapi))
+    assert free == ["LegJobOut.job", "MissionOut.problem"], free
     job = openapi["components"]["schemas"]["TrainingJobOut"]["properties"]
     refs = {k: str(job[k]) for k in ("result", "error", "reference_path", "progress")}
     assert "JobResultOut" in refs["result"] and "JobErrorOut" in refs["error"]

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Depends, Path, Query, Request, Response
+from fastapi import APIRouter, Depends, Path, Request, Response
 
 from api.deps import Ctx, Dispatch, Settings, Tenant, require_json
 from api.links import with_mission_links
+from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
 from api.schemas import LegAnswerOut, LegIn, MissionIn, MissionOut, ProgressIn
 from services import missions
 from tcfpp_core.exceptions import InvalidOption
@@ -42,7 +43,7 @@ def create_mission(
     "/{mission_id}",
     response_model=MissionOut,
     response_model_exclude_unset=True,
-    responses={200: {"content": {"image/png": {"schema": {"type": "string", "format": "binary"}}}}},
+    responses={200: {"content": IMAGE_CONTENT}},
     operation_id="get_mission",
     summary="Get a mission (JSON, or its picture)",
 )
@@ -51,15 +52,14 @@ def get_mission(
     request: Request,
     ctx: Ctx,
     tenant: Tenant,
-    format: Literal["json", "png"] | None = Query(
-        None, description="png: the picture of the whole mission (as Accept: image/png)"
-    ),
+    format: Literal["json", "png", "svg"] | None = FormatQuery,
 ) -> Any:
-    """Legs, every state, the cable's class and length over time; or the picture."""
-    accept = request.headers.get("accept", "")
-    if format == "png" or (format is None and "image/png" in accept):
-        png = missions.mission_png(ctx, tenant=tenant, mission_id=mission_id)
-        return Response(content=png, media_type="image/png")
+    """Legs, every state, the cable's class and length over time; or the picture of the
+    whole mission (``Accept: image/png``, ``image/svg+xml`` or ``?format=png|svg``)."""
+    fmt = wanted_picture(request, format)
+    if fmt is not None:
+        picture = missions.mission_png(ctx, tenant=tenant, mission_id=mission_id, fmt=fmt)
+        return image_response(picture, fmt)
     return with_mission_links(missions.get_mission(ctx, tenant=tenant, mission_id=mission_id))
 
 

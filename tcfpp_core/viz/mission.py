@@ -14,10 +14,12 @@ from __future__ import annotations
 import io
 import math
 
+from tcfpp_core.exceptions import InvalidOption
 from tcfpp_core.mission.mission import Mission
 from tcfpp_core.mission.state import state_problem
 from tcfpp_core.viz.render import (
     _PATH_COLOURS,
+    IMAGE_FORMATS,
     RenderOptions,
     _draw_map,
     _font_size,
@@ -28,10 +30,18 @@ from tcfpp_core.viz.render import (
 __all__ = ["render_mission_png"]
 
 
-def render_mission_png(mission: Mission, options: RenderOptions | None = None) -> bytes:
+def render_mission_png(
+    mission: Mission, options: RenderOptions | None = None, fmt: str = "png"
+) -> bytes:
     """The mission drawn as a PNG image (``options.width`` x ``options.height`` pixels;
-    default :class:`~tcfpp_core.viz.render.RenderOptions`)."""
+    default :class:`~tcfpp_core.viz.render.RenderOptions`), or as SVG (``fmt="svg"``).
+
+    Raises:
+        InvalidOption: an unknown ``fmt`` (field ``format``).
+    """
     options = options or RenderOptions()
+    if fmt not in IMAGE_FORMATS:
+        raise InvalidOption(f"must be one of {sorted(IMAGE_FORMATS)}, got {fmt!r}", "format")
     from matplotlib.lines import Line2D
     from matplotlib.patches import Circle
 
@@ -89,5 +99,5 @@ def render_mission_png(mission: Mission, options: RenderOptions | None = None) -
     )
     fig.subplots_adjust(left=0.09, right=0.98, top=0.94, bottom=0.2)
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=options.dpi)
+    fig.savefig(buf, format=fmt, dpi=options.dpi, metadata={"Date": None} if fmt == "svg" else {})
     return buf.getvalue()

@@ -191,6 +191,8 @@ def test_picture_tenants_and_bad_input(make_client: Any) -> None:
         png = client.get(f"/v1/missions/{mid}", params=kw.get("params"), headers=headers)
         assert png.status_code == 200 and png.headers["content-type"] == "image/png"
         assert png.content[:8] == b"\x89PNG\r\n\x1a\n"
+    svg = client.get(f"/v1/missions/{mid}?format=svg", headers=alpha)
+    assert svg.headers["content-type"].startswith("image/svg+xml") and b"<svg" in svg.content
     assert client.get(f"/v1/missions/{mid}", headers=beta).status_code == 404
     assert client.get("/v1/missions/mis_nope", headers=alpha).status_code == 404
     cases = [
