@@ -10,6 +10,7 @@ from fastapi import APIRouter, Depends, Request, Response
 from api.compute import run_bytes, run_json
 from api.deps import Settings, Tenant, require_json
 from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
+from api.responses import EvaluationOut
 from api.schemas import EvaluationIn
 from services import limits, pictures, planning
 
@@ -19,13 +20,11 @@ router = APIRouter(prefix="/v1/evaluations", tags=["evaluations"])
 @router.post(
     "",
     dependencies=[Depends(require_json)],
+    response_model=EvaluationOut,
+    response_model_exclude_unset=True,
+    operation_id="evaluate_path",
     summary="Evaluate a path",
-    responses={
-        200: {"content": IMAGE_CONTENT},
-        422: {"description": "invalid input, a limit exceeded, or too complex"},
-        429: {"description": "rate limit, or the caller's share of the heavy lane"},
-        503: {"description": "the heavy lane is full (Retry-After)"},
-    },
+    responses={200: {"content": IMAGE_CONTENT}},
 )
 async def create_evaluation(
     body: EvaluationIn,
