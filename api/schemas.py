@@ -108,9 +108,17 @@ class EvaluationIn(_In):
 
 
 class TrainingIn(_In):
-    """DQN options (paper Table 1 defaults; every field optional)."""
+    """A training preset and DQN options overriding it (every field optional)."""
 
-    total_timesteps: int | None = Field(default=None, description="[steps], default 300000")
+    preset: Literal["fast", "table1", "paper"] | None = Field(
+        default=None,
+        description="fast (default: demonstrations, pre-training, early stop; a plan in "
+        "seconds), table1 (Table 1, 300000 steps, reward g on the guide) or paper (Table 1, "
+        "reward g on Algorithm 2's shortest path)",
+    )
+    total_timesteps: int | None = Field(
+        default=None, description="[steps], default the preset's (fast 20000, else 300000)"
+    )
     seed: int | None = Field(default=None, description="seeds everything; default 0")
     learning_rate: float | None = None
     gamma: float | None = None
@@ -122,6 +130,9 @@ class TrainingIn(_In):
     exploration_initial_eps: float | None = None
     exploration_final_eps: float | None = None
     net_arch: list[int] | None = Field(default=None, max_length=8)
+    fourier_octaves: int | None = Field(
+        default=None, description="Fourier-feature octaves of the observation (fast: 6)"
+    )
     train_freq: int | None = None
     gradient_steps: int | None = None
     max_grad_norm: float | None = None
@@ -239,7 +250,8 @@ class ProgressOut(_Out):
     eta_s: float | None = None
     stage: str | None = Field(
         default=None,
-        description="queued, reference, training, planning or done",
+        description="queued, reference, demonstrations, pretraining, evaluating, training, "
+        "planning or done",
     )
 
 

@@ -1,9 +1,10 @@
-"""``tcfpp train PROBLEM.json [--timesteps N] [--seed S] [--out DIR]``.
+"""``tcfpp train PROBLEM.json [--preset fast|table1|paper] [--timesteps N] [--seed S] [--out DIR]``.
 
 Runs the train-and-plan pipeline (the same one as a service job): reference path, guide,
-DQN training (paper Table 1 defaults) with a progress bar on stderr, the choice of the
-plan and its pure-pursuit tracking. Prints the result JSON, whose first fields say what
-the plan is worth (``outcome``, ``summary``, ``reached_goal``, ``plan_source``).
+training (the preset's: ``fast`` by default, see ``tcfpp_core.learning.presets``) with a
+progress bar on stderr, the choice of the plan and its pure-pursuit tracking. Prints the
+result JSON, whose first fields say what the plan is worth (``outcome``, ``summary``,
+``reached_goal``, ``plan_source``).
 
 Exit status: 0 when the planned path reaches the goal by tracking; 1 when it does not
 (the result then names a fallback and advice, and one line on stderr says so); 2 for bad
@@ -20,7 +21,15 @@ import sys
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Register the command's arguments."""
     parser.add_argument("problem", help="problem JSON file (- for stdin)")
-    parser.add_argument("--timesteps", type=int, default=None, help="budget (default 300000)")
+    parser.add_argument(
+        "--preset",
+        default="fast",
+        choices=["fast", "table1", "paper"],
+        help="fast (default; a plan in seconds), table1 (Table 1 on the guide) or paper",
+    )
+    parser.add_argument(
+        "--timesteps", type=int, default=None, help="budget (default: the preset's)"
+    )
     parser.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
     parser.add_argument("--out", default="policies", help="directory for the policy zip")
     parser.add_argument(
@@ -48,18 +57,19 @@ def _options(text: str | None) -> dict[str, object]:
 
 def run(args: argparse.Namespace) -> int:
     """Train, plan, evaluate, print JSON."""
+    from dataclasses import replace
     from pathlib import Path
 
     from cli._io import print_json, read_problem
-    from tcfpp_core.learning.params import DQNParams
-    from tcfpp_core.learning.pipeline import PipelineParams, train_and_plan
+    from tcfpp_core.learning.pipeline import train_and_plan
+    from tcfpp_core.learning.presets import preset_params
     from tcfpp_core.learning.train import TrainingProgress, metadata_path_for, problem_hash
 
     problem = read_problem(args.problem)
     options = _options(args.options)
     if args.timesteps is not None:
         options["total_timesteps"] = args.timesteps
-    params = PipelineParams(dqn=DQNParams.from_dict(options), use_reference=not args.no_reference)
+    params = replace(preset_params(args.preset, options), use_reference=not args.no_reference)
     policy_file = Path(args.out) / f"policy-{problem_hash(problem)[:12]}-s{args.seed}.zip"
 
     bar = None

@@ -20,6 +20,7 @@ from services.job_store import JOB_STATES, JobRecord
 from services.planning import parse_problem, reference_path_result
 from tcfpp_core.exceptions import InfeasibleGoal, InvalidOption
 from tcfpp_core.learning.params import DQNParams
+from tcfpp_core.learning.presets import DEFAULT_PRESET, preset_params
 
 __all__ = [
     "body_hash",
@@ -50,7 +51,8 @@ def _key_hash(key: str) -> str:
 
 
 def validate_training(ctx: ServiceContext, training: dict[str, Any]) -> tuple[DQNParams, int]:
-    """The DQN parameters and seed of a request, within the service's limits.
+    """The DQN parameters (the preset's, ``training.preset``, with the request's
+    overrides) and seed of a request, within the service's limits.
 
     Raises:
         InvalidOption: naming ``training.<field>``.
@@ -62,7 +64,8 @@ def validate_training(ctx: ServiceContext, training: dict[str, Any]) -> tuple[DQ
     seed = training.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
         raise InvalidOption("must be an integer in [0, 2**32)", "training.seed")
-    params = DQNParams.from_dict(training, ignore={"seed"})
+    options = {k: v for k, v in training.items() if k != "preset"}
+    params = preset_params(training.get("preset", DEFAULT_PRESET), options, ignore=("seed",)).dqn
     if params.total_timesteps > s.max_timesteps:
         raise InvalidOption(
             f"at most {s.max_timesteps} timesteps are accepted by this service",

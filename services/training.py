@@ -227,10 +227,11 @@ def _train_and_store(
 
 
 def pipeline_params(training: dict[str, Any]) -> tuple[Any, int]:
-    """The pipeline settings and seed of a job's ``training`` object (validated at submit)."""
-    from tcfpp_core.learning.params import DQNParams
-    from tcfpp_core.learning.pipeline import PipelineParams
+    """The pipeline settings and seed of a job's ``training`` object (validated at submit):
+    the preset ``training.preset`` (default ``fast``) with the job's DQN overrides."""
+    from tcfpp_core.learning.presets import DEFAULT_PRESET, preset_params
 
     options = dict(training)
     seed = int(options.pop("seed", 0))
-    return PipelineParams(dqn=DQNParams.from_dict(options)), seed
+    preset = options.pop("preset", DEFAULT_PRESET)
+    return preset_params(preset, options), seed

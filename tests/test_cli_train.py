@@ -35,7 +35,7 @@ def train(
     f.write_text(json.dumps(problem))
     return subprocess.run(
         [
-            sys.executable, "-m", "cli.main", "train", str(f), "--quiet",
+            sys.executable, "-m", "cli.main", "train", str(f), "--quiet", "--preset", "table1",
             "--timesteps", str(timesteps), "--options", json.dumps(options),
             "--out", str(tmp_path / "pol"),
         ],

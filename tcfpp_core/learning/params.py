@@ -7,19 +7,20 @@ defaults, since the paper says its runs used stable-baselines3 (§6).
 
 Options come from JSON through :meth:`DQNParams.from_dict`, which rejects unknown names and
 out-of-range values with :class:`~tcfpp_core.exceptions.InvalidOption` naming the field as
-``training.<name>``.
+``training.<name>``. :class:`FastParams` holds the fast preset's settings beyond the DQN's
+(demonstrations, pre-training, early stopping).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
 from tcfpp_core.exceptions import InvalidOption
 
-__all__ = ["MAX_NET_WIDTH", "MAX_TOTAL_TIMESTEPS", "DQNParams"]
+__all__ = ["MAX_NET_WIDTH", "MAX_TOTAL_TIMESTEPS", "DQNParams", "FastParams"]
 
 MAX_TOTAL_TIMESTEPS = 5_000_000
 """Largest training budget accepted [environment steps]: about 17x the paper's 300,000,
@@ -75,6 +76,11 @@ class DQNParams:
     net_arch: tuple[int, ...] = (256, 256)
     """Hidden-layer widths of the Q-network [units] (§6.1: two layers of 256, ReLU)."""
 
+    fourier_octaves: int = 0
+    """Octaves of the Fourier features of the observation fed to the Q-network [1]
+    (:mod:`tcfpp_core.learning.features`); 0 feeds the observation as it is, as the paper
+    does. Not in the paper: the fast preset uses them."""
+
     train_freq: int = 4
     """Environment steps between gradient updates [environment steps]. Not in the paper:
     stable-baselines3's default."""
@@ -127,6 +133,8 @@ class DQNParams:
         for name in ("buffer_size", "batch_size", "target_update_interval", "train_freq"):
             if getattr(self, name) < 1:
                 raise bad(name, f"must be at least 1, got {getattr(self, name)}")
+        if not 0 <= self.fourier_octaves <= 12:
+            raise bad("fourier_octaves", "must be an integer in [0, 12]")
         for name in ("gradient_steps", "learning_starts"):
             if getattr(self, name) < 0:
                 raise bad(name, f"must be non-negative, got {getattr(self, name)}")
@@ -147,13 +155,20 @@ class DQNParams:
                 raise bad(f"net_arch[{i}]", f"must be an integer in [1, {MAX_NET_WIDTH}]")
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any], *, ignore: Iterable[str] = ()) -> DQNParams:
-        """Build from decoded JSON; missing names keep their defaults.
+    def from_dict(
+        cls,
+        data: Mapping[str, Any],
+        *,
+        ignore: Iterable[str] = (),
+        base: DQNParams | None = None,
+    ) -> DQNParams:
+        """Build from decoded JSON; missing names keep their defaults (or ``base``'s).
 
         Args:
             data: ``{"learning_rate": 0.001, "net_arch": [256, 256], ...}``.
             ignore: names to skip silently (e.g. ``{"seed"}``, which is an argument of
                 :func:`~tcfpp_core.learning.pipeline.train_and_plan`, not a hyper-parameter).
+            base: the values of the names not given (a preset's); ``None``: Table 1.
 
         Raises:
             InvalidOption: ``field="training.<name>"`` for an unknown name or a bad value.
@@ -183,6 +198,8 @@ class DQNParams:
             ):
                 value = int(value)
             kwargs[key] = value
+        if base is not None:
+            return replace(base, **kwargs)
         return cls(**kwargs)
 
     @classmethod
@@ -199,6 +216,16 @@ class DQNParams:
         """Keyword arguments of ``stable_baselines3.DQN`` (everything but the budget)."""
         import torch  # local: keep torch off light import paths
 
+        policy_kwargs: dict[str, Any] = {
+            "net_arch": list(self.net_arch),
+            "activation_fn": torch.nn.ReLU,
+            "optimizer_class": torch.optim.Adam,
+        }
+        if self.fourier_octaves:
+            from tcfpp_core.learning.features import FourierFeatures
+
+            policy_kwargs["features_extractor_class"] = FourierFeatures
+            policy_kwargs["features_extractor_kwargs"] = {"octaves": int(self.fourier_octaves)}
         return {
             "learning_rate": float(self.learning_rate),
             "gamma": float(self.gamma),
@@ -213,9 +240,71 @@ class DQNParams:
             "gradient_steps": int(self.gradient_steps),
             "max_grad_norm": float(self.max_grad_norm),
             "device": self.device,
-            "policy_kwargs": {
-                "net_arch": list(self.net_arch),
-                "activation_fn": torch.nn.ReLU,
-                "optimizer_class": torch.optim.Adam,
-            },
+            "policy_kwargs": policy_kwargs,
         }
+
+
+@dataclass(frozen=True)
+class FastParams:
+    """Settings of the fast preset beyond the DQN's own (not in the paper; our choices).
+
+    Attributes:
+        demo_episodes: controller episodes collected; the first is noiseless [episodes].
+        demo_noise: probability of a random executed action in the other episodes, whose
+            states are labelled with the controller's action (DAgger relabelling) [1].
+        pretrain_steps: gradient steps of pre-training on the demonstrations [1].
+        pretrain_batch_size: mini-batch of pre-training [transitions].
+        margin: the large-margin loss's ``l(a_E, a)`` for ``a ≠ a_E`` (Hester et al.
+            2018 use 0.8) [reward units].
+        margin_weight: weight λ of the margin loss next to the TD loss [1].
+        target_sync: pre-training steps between target-network copies [1].
+        dagger_rounds: after pre-training, rounds of DAgger: the greedy learner drives
+            ``dagger_episodes`` episodes, the controller labels them, and pre-training
+            goes on for ``pretrain_steps // 2`` steps on all transitions; a round whose
+            check passes ends them [rounds].
+        dagger_episodes: episodes per DAgger round [episodes].
+        check_interval: environment steps between early-stopping checks [steps].
+        patience: consecutive passing checks that stop training [checks]; the check right
+            after pre-training counts.
+    """
+
+    demo_episodes: int = 8
+    demo_noise: float = 0.2
+    pretrain_steps: int = 4_000
+    pretrain_batch_size: int = 64
+    margin: float = 0.8
+    margin_weight: float = 3.0
+    target_sync: int = 100
+    dagger_rounds: int = 2
+    dagger_episodes: int = 2
+    check_interval: int = 1_000
+    patience: int = 2
+
+    def __post_init__(self) -> None:
+        ints = {
+            "demo_episodes": (1, 200),
+            "pretrain_steps": (0, 200_000),
+            "pretrain_batch_size": (1, 4_096),
+            "target_sync": (1, 100_000),
+            "dagger_rounds": (0, 20),
+            "dagger_episodes": (1, 50),
+            "check_interval": (1, 1_000_000),
+            "patience": (1, 100),
+        }
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise InvalidOption("must be a finite number", f"fast.{f.name}")
+            if f.name in ints:
+                lo, hi = ints[f.name]
+                if not isinstance(v, int) or not lo <= v <= hi:
+                    raise InvalidOption(f"must be an integer in [{lo}, {hi}]", f"fast.{f.name}")
+        if not 0.0 <= self.demo_noise <= 1.0:
+            raise InvalidOption("must be in [0, 1]", "fast.demo_noise")
+        for name in ("margin", "margin_weight"):
+            if getattr(self, name) < 0:
+                raise InvalidOption("must be non-negative", f"fast.{name}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}

@@ -39,7 +39,7 @@ from tcfpp_core.env.reward import RewardParams, reward_params_from_dict
 from tcfpp_core.exceptions import InfeasibleGoal, InvalidOption
 from tcfpp_core.homotopy.reference import ReferencePathResult, compute_reference_path
 from tcfpp_core.learning.guide import DEFAULT_GUIDE, GuideParams, guide_path
-from tcfpp_core.learning.params import DQNParams
+from tcfpp_core.learning.params import DQNParams, FastParams
 from tcfpp_core.learning.rollout import DEFAULT_SIMPLIFY_TOLERANCE, PlannedPath, plan_with_model
 from tcfpp_core.learning.train import (
     TrainingProgress,
@@ -127,6 +127,11 @@ class PipelineParams:
             policy is a candidate) [environment steps].
         keep_snapshots: goal-reaching snapshots kept as candidates [1].
         simplify_tolerance: RDP tolerance of the rollout's simplification [m].
+        fast: the fast preset's demonstrations, pre-training and early stop
+            (:mod:`tcfpp_core.learning.fast`); ``None``: plain DQN training.
+        prefer_guide_contacts: of the candidates whose plan reaches the goal, choose the
+            first whose N_co and N_cr are no worse than the tracked guide's, and only if
+            there is none the first that reaches the goal.
     """
 
     dqn: DQNParams = field(default_factory=DQNParams)
@@ -139,12 +144,17 @@ class PipelineParams:
     eval_interval: int = DEFAULT_EVAL_INTERVAL
     keep_snapshots: int = 3
     simplify_tolerance: float = DEFAULT_SIMPLIFY_TOLERANCE
+    fast: FastParams | None = None
+    prefer_guide_contacts: bool = False
 
     def __post_init__(self) -> None:
         if self.reference not in REFERENCE_KINDS:
             raise InvalidOption(f"must be one of {list(REFERENCE_KINDS)}", "pipeline.reference")
-        if not isinstance(self.use_reference, bool):
-            raise InvalidOption("must be true or false", "pipeline.use_reference")
+        for name in ("use_reference", "prefer_guide_contacts"):
+            if not isinstance(getattr(self, name), bool):
+                raise InvalidOption("must be true or false", f"pipeline.{name}")
+        if self.fast is not None and not isinstance(self.fast, FastParams):
+            raise InvalidOption("must be a FastParams or None", "pipeline.fast")
         for name, lo, hi in (("eval_interval", 0, 10**7), ("keep_snapshots", 1, 20)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
@@ -166,6 +176,8 @@ class PipelineParams:
             "eval_interval": self.eval_interval,
             "keep_snapshots": self.keep_snapshots,
             "simplify_tolerance": self.simplify_tolerance,
+            "fast": None if self.fast is None else self.fast.to_dict(),
+            "prefer_guide_contacts": self.prefer_guide_contacts,
         }
 
     @classmethod
@@ -201,7 +213,16 @@ class PipelineParams:
                 kw["guide"] = GuideParams(**dict(g))
             except TypeError:
                 raise InvalidOption("unknown guide setting", "pipeline.guide") from None
-        for name in ("reference", "use_reference", "eval_interval", "keep_snapshots"):
+        if data.get("fast") is not None:
+            f = data["fast"]
+            if not isinstance(f, Mapping):
+                raise InvalidOption("must be an object or null", "pipeline.fast")
+            try:
+                kw["fast"] = FastParams(**dict(f))
+            except TypeError:
+                raise InvalidOption("unknown fast setting", "pipeline.fast") from None
+        names = ("reference", "use_reference", "eval_interval", "keep_snapshots")
+        for name in (*names, "prefer_guide_contacts"):
             if name in data:
                 kw[name] = data[name]
         if "simplify_tolerance" in data:
@@ -317,6 +338,9 @@ class PlanResult:
         policy_path: the saved policy (train_and_plan with ``out_path``), else ``None``.
         metadata: the policy's metadata (train_and_plan), else ``{}``.
         params: the settings used.
+        plan_h_signature: the planned path's h-signature.
+        guide_metrics: the tracked guide's metrics, when the run measured them (the fast
+            preset, or ``prefer_guide_contacts``), else ``None``.
     """
 
     reached_goal: bool
@@ -333,6 +357,7 @@ class PlanResult:
     policy_path: Path | None = None
     metadata: dict[str, Any] = field(default_factory=dict)
     plan_h_signature: tuple[int, ...] = ()
+    guide_metrics: Metrics | None = None
 
     @property
     def outcome(self) -> str:
@@ -400,6 +425,13 @@ class PlanResult:
             "training_path": [list(p) for p in self.training_path],
             "guide_path": [list(p) for p in self.guide],
         }
+        if self.guide_metrics is not None:
+            g = self.guide_metrics
+            out["guide_tracking"] = {
+                "reached_goal": bool(g.reached_goal),
+                "metrics": _metrics_view(g),
+                "plan_no_worse": bool(self.reached_goal and no_worse_than(self.metrics, g)),
+            }
         if self.progress is not None:
             out["training"] = self.progress.to_dict()
         return out
@@ -438,24 +470,45 @@ def _try(problem: Problem, model: Any, source: str, prep: _Prepared, p: Pipeline
     return Tried(source, rollout, tracking)
 
 
+def no_worse_than(m: Metrics, guide: Metrics) -> bool:
+    """N_co and N_cr of ``m`` are at most the guide's (per minute, as Table 2)."""
+    eps = 1e-9
+    return m.n_co_per_min <= guide.n_co_per_min + eps and m.n_cr_per_min <= (
+        guide.n_cr_per_min + eps
+    )
+
+
 def _choose(
     problem: Problem,
     candidates: list[tuple[str, Callable[[], Any]]],
     prep: _Prepared,
     params: PipelineParams,
+    *,
+    prefer: Metrics | None = None,
+    known: Mapping[str, Tried] | None = None,
 ) -> tuple[Tried | None, tuple[Tried, ...]]:
     """Stage 3: the first candidate whose plan reaches the goal by tracking, and all tried.
 
     Each candidate is ``(source, load)``: ``load()`` puts its weights in the model and
-    returns it, so that only one set of weights is live at a time.
+    returns it, so that only one set of weights is live at a time. With ``prefer`` (the
+    guide's tracked metrics), the first that reaches the goal *and* is no worse than it
+    wins, else the first that reaches the goal. ``known`` holds candidates already tried
+    (the fast preset's checks), which are not rolled out again.
     """
     tried: list[Tried] = []
+    first: Tried | None = None
     for source, load in candidates:
-        t = _try(problem, load(), source, prep, params)
+        if known and source in known:
+            t = known[source]
+        else:
+            t = _try(problem, load(), source, prep, params)
         tried.append(t)
-        if t.reaches_goal:
+        if not t.reaches_goal:
+            continue
+        if prefer is None or no_worse_than(t.tracking, prefer):
             return t, tuple(tried)
-    return None, tuple(tried)
+        first = first or t
+    return first, tuple(tried)
 
 
 def _result(
@@ -465,12 +518,13 @@ def _result(
     chosen: Tried | None,
     tried: tuple[Tried, ...],
     attempt: Tried,
+    guide_metrics: Metrics | None = None,
     **extra: Any,
 ) -> PlanResult:
     fallback = None
     plan = chosen or attempt
     if chosen is None:
-        metrics = evaluate_path(problem, prep.guide, params.track_sim).metrics
+        metrics = guide_metrics or evaluate_path(problem, prep.guide, params.track_sim).metrics
         fallback = Fallback("guide", prep.guide, metrics)
     return PlanResult(
         reached_goal=chosen is not None,
@@ -484,6 +538,7 @@ def _result(
         fallback=fallback,
         params=params,
         plan_h_signature=plan.rollout.h_signature,
+        guide_metrics=guide_metrics,
         **extra,
     )
 
@@ -528,6 +583,10 @@ def train_and_plan(
 
     stage("reference")
     prep = _prepare(problem, params)
+    guide_metrics: Metrics | None = None
+    if params.fast is not None or params.prefer_guide_contacts:
+        guide_metrics = evaluate_path(problem, prep.guide, params.track_sim).metrics
+    fast = _FastRun(problem, prep, params, guide_metrics, seed, stage) if params.fast else None
     trained = train_dqn(
         problem,
         prep.training_path,
@@ -541,13 +600,26 @@ def train_and_plan(
         progress=progress,
         should_stop=should_stop,
         progress_interval_s=progress_interval_s,
+        before_learning=fast.before_learning if fast is not None else None,
+        callbacks=fast.callbacks() if fast is not None else (),
     )
     if trained.stopped:
         raise TrainingStopped(trained.progress)
     last = stage("planning", trained.progress)
     model = trained.model
     final_state = {k: v.clone() for k, v in model.policy.state_dict().items()}
-    states = {"final": final_state, **{s.source: s.state_dict for s in trained.snapshots}}
+    states = {"final": final_state}
+    known: dict[str, Tried] = {}
+    if fast is not None:
+        # newest passing check first: it had the most training
+        for t_source, (t_tried, t_state) in reversed(fast.passed.items()):
+            states[t_source] = t_state
+            known[t_source] = t_tried
+        if fast.stopped_early and fast.passed:
+            # training stopped right at the last check: the final weights are its weights
+            last_source = next(reversed(fast.passed))
+            known["final"] = replace(fast.passed[last_source][0], source="final")
+    states.update({s.source: s.state_dict for s in trained.snapshots})
 
     def load(source: str) -> Callable[[], Any]:
         def put() -> Any:
@@ -558,13 +630,18 @@ def train_and_plan(
 
     # The final policy is always tried first: it is also the attempt shown when none
     # reaches the goal.
-    chosen, tried = _choose(problem, [(src, load(src)) for src in states], prep, params)
+    prefer = guide_metrics if params.prefer_guide_contacts else None
+    chosen, tried = _choose(
+        problem, [(src, load(src)) for src in states], prep, params, prefer=prefer, known=known
+    )
     model.policy.load_state_dict(states[chosen.source if chosen is not None else "final"])
     done = stage("done", last)
     policy_path = None
     meta: dict[str, Any] = {}
     if out_path is not None:
         meta = _metadata(problem, params, seed, prep, trained, chosen, tried, done)
+        if fast is not None:
+            meta["fast"] = fast.summary()
         policy_path, _ = save_policy(model, out_path, meta)
     return _result(
         problem,
@@ -576,7 +653,167 @@ def train_and_plan(
         progress=done,
         policy_path=policy_path,
         metadata=meta,
+        guide_metrics=guide_metrics,
     )
+
+
+class _FastRun:
+    """The fast preset around DQN training: demonstrations, pre-training, checks.
+
+    ``passed`` keeps, in check order, every check whose plan reached the goal by tracking
+    (its :class:`Tried` and a copy of its weights), so that the plan need not be rolled
+    out again; the early stop counts only those also no worse than the guide.
+    """
+
+    def __init__(
+        self,
+        problem: Problem,
+        prep: _Prepared,
+        params: PipelineParams,
+        guide_metrics: Metrics | None,
+        seed: int,
+        stage: Callable[[str], TrainingProgress],
+    ) -> None:
+        assert params.fast is not None and guide_metrics is not None
+        self.problem = problem
+        self.prep = prep
+        self.params = params
+        self.fast: FastParams = params.fast
+        self.guide_metrics: Metrics = guide_metrics
+        self.seed = seed
+        self.stage = stage
+        self.passed: dict[str, tuple[Tried, dict[str, Any]]] = {}
+        self.agreement = 0.0
+        self.demo_transitions = 0
+        self.teacher_reached_goal = False
+        self.checks = 0
+        self._stopper: Any = None
+
+    def _env(self) -> Any:
+        from tcfpp_core.learning.train import build_env
+
+        p = self.params
+        return build_env(
+            self.problem,
+            self.prep.training_path,
+            reward=p.reward,
+            sim=p.train_sim,
+            use_reference=p.use_reference,
+        )
+
+    def check(self, model: Any, t: int) -> bool:
+        """Does the greedy policy's plan reach the goal no worse than the guide?"""
+        import copy
+
+        from tcfpp_core.learning.rollout import plan_with_model
+
+        self.checks += 1
+        p = self.params
+        rollout = plan_with_model(
+            model,
+            self.problem,
+            self.prep.training_path,
+            reward=p.reward,
+            sim=p.train_sim,
+            use_reference=p.use_reference,
+            tolerance=p.simplify_tolerance,
+        )
+        if not rollout.reached_goal:
+            return False
+        tracking = evaluate_path(self.problem, rollout.path, p.track_sim).metrics
+        tried = Tried(f"snapshot@{t}", rollout, tracking)
+        if not tried.reaches_goal:
+            return False
+        self.passed[tried.source] = (tried, copy.deepcopy(model.policy.state_dict()))
+        return no_worse_than(tracking, self.guide_metrics)
+
+    def before_learning(self, model: Any) -> None:
+        from tcfpp_core.learning.demo import collect_demonstrations
+        from tcfpp_core.learning.fast import prefill_replay_buffer, pretrain_q_network
+
+        self.stage("demonstrations")
+        env = self._env()
+        try:
+            demos = collect_demonstrations(
+                env,
+                self.prep.training_path,
+                episodes=self.fast.demo_episodes,
+                noise=self.fast.demo_noise,
+                seed=self.seed,
+            )
+        finally:
+            env.close()
+        self.demo_transitions = len(demos)
+        self.teacher_reached_goal = demos.teacher_reached_goal
+        self.stage("pretraining")
+        prefill_replay_buffer(model, demos)
+        self.agreement = pretrain_q_network(model, demos, self.fast, seed=self.seed)
+        self.stage("evaluating")
+        passed = self.check(model, 0)
+        for k in range(self.fast.dagger_rounds):
+            if passed:
+                break
+            self.stage("demonstrations")
+            more = self._dagger(model, seed=self.seed + 1 + k)
+            demos = demos + more
+            prefill_replay_buffer(model, more)
+            self.stage("pretraining")
+            self.agreement = pretrain_q_network(
+                model, demos, self.fast, seed=self.seed + 1 + k, steps=self.fast.pretrain_steps // 2
+            )
+            self.stage("evaluating")
+            passed = self.check(model, 0)
+        self.demo_transitions = len(demos)
+        if passed and self._stopper is not None:
+            self._stopper.passes = 1
+        self.stage("training")
+
+    def _dagger(self, model: Any, seed: int) -> Any:
+        """One DAgger round: the greedy learner drives, the controller labels."""
+        import torch
+
+        from tcfpp_core.learning.demo import collect_demonstrations
+
+        q_net = model.q_net
+
+        def greedy(obs: Any) -> int:
+            with torch.no_grad():
+                q = q_net(torch.as_tensor(obs, device=model.device).unsqueeze(0))
+            return int(q.argmax(dim=1).item())
+
+        env = self._env()
+        try:
+            return collect_demonstrations(
+                env,
+                self.prep.training_path,
+                episodes=self.fast.dagger_episodes,
+                noise=self.fast.demo_noise / 2,
+                seed=seed,
+                driver=greedy,
+            )
+        finally:
+            env.close()
+
+    def callbacks(self) -> list[Any]:
+        from tcfpp_core.learning.fast import StopWhenPlanned
+
+        self._stopper = StopWhenPlanned(self.check, self.fast.check_interval, self.fast.patience)
+        return [self._stopper]
+
+    @property
+    def stopped_early(self) -> bool:
+        return bool(self._stopper is not None and self._stopper.stopped_early)
+
+    def summary(self) -> dict[str, Any]:
+        """What the fast preset did (for the policy's metadata)."""
+        return {
+            "demo_transitions": self.demo_transitions,
+            "teacher_reached_goal": self.teacher_reached_goal,
+            "pretrain_agreement": self.agreement,
+            "checks": self.checks,
+            "passing_checks": list(self.passed),
+            "stopped_early": self.stopped_early,
+        }
 
 
 def _metadata(

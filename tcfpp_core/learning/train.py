@@ -54,9 +54,19 @@ __all__ = [
 METADATA_MEMBER = "tcfpp_metadata.json"
 """Name of the metadata member added to the stable-baselines3 zip."""
 
-STAGES = ("reference", "training", "planning", "done")
-"""Stages a train-and-plan run reports, in order: the reference path and its guide, DQN
-training, the choice of the plan (greedy rollouts and their tracking), finished."""
+STAGES = (
+    "reference",
+    "demonstrations",
+    "pretraining",
+    "evaluating",
+    "training",
+    "planning",
+    "done",
+)
+"""Stages a train-and-plan run reports, in order: the reference path and its guide; for the
+fast preset, the guide controller's demonstrations, the Q-network's pre-training on them
+and the check of the pre-trained policy; DQN training; the choice of the plan (greedy
+rollouts and their tracking); finished."""
 
 
 @dataclass(frozen=True)
@@ -244,6 +254,8 @@ def train_dqn(
     progress: Callable[[TrainingProgress], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
     progress_interval_s: float = 1.0,
+    before_learning: Callable[[Any], None] | None = None,
+    callbacks: Sequence[Any] = (),
 ) -> TrainedModel:
     """Train a DQN for ``problem`` guided by ``guide`` (paper §4.3).
 
@@ -266,6 +278,9 @@ def train_dqn(
             and once at the end.
         should_stop: polled every ``progress_interval_s``; true stops training.
         progress_interval_s: wall time between progress reports and stop checks [s].
+        before_learning: called with the new model before ``learn`` (the fast preset fills
+            its replay buffer and pre-trains it there).
+        callbacks: more stable-baselines3 callbacks, run after ours (e.g. an early stop).
 
     Raises:
         InvalidOption: ``seed``, ``progress_interval_s`` or ``keep_snapshots`` out of range.
@@ -318,19 +333,22 @@ def train_dqn(
             elapsed_s=stats.elapsed_s,
         )
 
-    callbacks: list[BaseCallback] = [stats]
+    if before_learning is not None:
+        before_learning(model)
+    cbs: list[BaseCallback] = [stats]
     eval_env = make_env() if eval_interval else None
     snaps = None
     if eval_env is not None and eval_interval:
         snaps = GreedySnapshots(eval_env, eval_interval, total, keep_snapshots)
-        callbacks.append(snaps)
+        cbs.append(snaps)
     if progress is not None:
         report = progress
-        callbacks.append(ReportProgress(lambda: report(snapshot()), progress_interval_s))
+        cbs.append(ReportProgress(lambda: report(snapshot()), progress_interval_s))
     stop = StopOnRequest(should_stop, progress_interval_s) if should_stop is not None else None
     if stop is not None:
-        callbacks.append(stop)
-    model.learn(total_timesteps=total, callback=CallbackList(callbacks), progress_bar=False)
+        cbs.append(stop)
+    cbs.extend(callbacks)
+    model.learn(total_timesteps=total, callback=CallbackList(cbs), progress_bar=False)
     final = snapshot()
     if progress is not None:
         progress(final)

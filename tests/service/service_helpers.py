@@ -38,8 +38,10 @@ TINY_PROBLEM: dict[str, Any] = {
 
 
 def tiny_training(total_timesteps: int = 3000, **extra: Any) -> dict[str, Any]:
-    """A small DQN budget (stable-baselines3 tests use net_arch=[8], a few hundred steps)."""
+    """A small DQN budget (stable-baselines3 tests use net_arch=[8], a few hundred steps) of
+    plain DQN training (the ``table1`` preset: no demonstrations, no early stop)."""
     return {
+        "preset": "table1",
         "total_timesteps": total_timesteps,
         "learning_starts": 200,
         "buffer_size": 2000,

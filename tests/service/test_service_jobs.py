@@ -243,7 +243,13 @@ DETOUR_PROBLEM: dict[str, Any] = {
 def test_a_job_whose_plan_misses_the_goal_says_so_and_offers_the_guide(
     client: Any, worker: Any
 ) -> None:
-    untrained = {"total_timesteps": 64, "learning_starts": 64, "net_arch": [8], "seed": 0}
+    untrained = {
+        "preset": "table1",
+        "total_timesteps": 64,
+        "learning_starts": 64,
+        "net_arch": [8],
+        "seed": 0,
+    }
     r = client.post("/v1/training-jobs", json={"problem": DETOUR_PROBLEM, "training": untrained})
     assert r.status_code == 202, r.text
     final = wait_for(client, r.json()["id"], lambda j: j["status"] not in ("queued", "running"))

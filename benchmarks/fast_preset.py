@@ -1,0 +1,121 @@
+"""The fast preset's figures: wall time to the plan, reached by tracking, no worse than guide.
+
+For every problem of the chosen collections and every seed, one train-and-plan run of a
+preset (``fast`` by default), one at a time in this process, exactly as a service job runs
+it (:func:`~tcfpp_core.learning.pipeline.train_and_plan` with
+:func:`~tcfpp_core.learning.presets.preset_params`). Printed per run: wall time from the
+start of the job to the returned plan, whether the plan reaches the goal by tracking, its
+N_co and N_cr next to the tracked guide's, where the plan came from and how many training
+steps it took. Then per collection and in all: median and p95 wall time, % reached and %
+of cases no worse than the guide (N_co and N_cr both at most the guide's, reached or not
+counting as worse). The targets are a median ≤ 30 s, p95 ≤ 90 s, ≥ 95 % reached and
+≥ 95 % no worse; the ratios to them are printed, and ``--jsonl`` keeps every run.
+
+    ./dev bench fast_preset [--collections frozen heldout] [--seeds 0 1] [--preset fast]
+        [--maps dots-1 ...] [--jsonl runs.jsonl]
+
+Collections: ``frozen`` (the 20 problems of Table 2), ``heldout`` (20 problems of the same
+generators with new seeds), ``hard`` (the harder Scenario 2 group). Run it on an idle
+machine: the wall times are the figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from tcfpp_core.learning.pipeline import no_worse_than, train_and_plan
+from tcfpp_core.learning.presets import PRESETS, preset_params
+from tcfpp_core.maps import load_problem
+from tools.experiment.cases import COLLECTIONS
+
+TARGETS = {"median_s": 30.0, "p95_s": 90.0, "reached": 0.95, "no_worse": 0.95}
+
+
+def _summary(label: str, runs: list[dict]) -> None:
+    if not runs:
+        return
+    t = np.array([r["wall_s"] for r in runs])
+    reached = float(np.mean([r["reached"] for r in runs]))
+    nw = float(np.mean([r["no_worse"] for r in runs]))
+    med, p95 = float(np.median(t)), float(np.percentile(t, 95))
+    print(
+        f"{label:10} runs {len(runs):3d} | median {med:6.1f} s (target/median "
+        f"{TARGETS['median_s'] / med:4.1f}) | p95 {p95:6.1f} s (target/p95 "
+        f"{TARGETS['p95_s'] / p95:4.1f}) | reached {100 * reached:5.1f} % | "
+        f"no worse than guide {100 * nw:5.1f} %"
+    )
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--collections", nargs="+", default=["frozen", "heldout"])
+    ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1])
+    ap.add_argument("--preset", default="fast", choices=sorted(PRESETS))
+    ap.add_argument("--maps", nargs="+", default=None, help="only these problem names")
+    ap.add_argument("--jsonl", default=None, help="also append every run to this file")
+    args = ap.parse_args()
+    params = preset_params(args.preset)
+    print(
+        f"preset {args.preset}: net {list(params.dqn.net_arch)}, budget "
+        f"{params.dqn.total_timesteps} steps, seeds {args.seeds}"
+    )
+    print(
+        f"{'problem':16} {'seed':>4} {'wall s':>7} {'reached':>7} {'N_co':>6} {'N_cr':>6} "
+        f"{'g N_co':>6} {'g N_cr':>6} {'steps':>6} plan"
+    )
+    every: dict[str, list[dict]] = {}
+    out = open(args.jsonl, "a", encoding="utf-8") if args.jsonl else None  # noqa: SIM115
+    for coll in args.collections:
+        names = [n for group in COLLECTIONS[coll].values() for n in group]
+        if args.maps:
+            names = [n for n in names if n in args.maps]
+        for seed in args.seeds:
+            for name in names:
+                problem = load_problem(name)
+                t0 = time.perf_counter()
+                plan = train_and_plan(problem, params, seed=seed)
+                wall = time.perf_counter() - t0
+                g = plan.guide_metrics
+                m = plan.metrics
+                nw = bool(plan.reached_goal and (g is None or no_worse_than(m, g)))
+                steps = plan.progress.timesteps if plan.progress else 0
+                run = {
+                    "collection": coll,
+                    "map": name,
+                    "seed": seed,
+                    "preset": args.preset,
+                    "wall_s": wall,
+                    "reached": plan.reached_goal,
+                    "no_worse": nw,
+                    "N_co": m.n_co_per_min,
+                    "N_cr": m.n_cr_per_min,
+                    "guide_N_co": None if g is None else g.n_co_per_min,
+                    "guide_N_cr": None if g is None else g.n_cr_per_min,
+                    "steps": steps,
+                    "plan_source": plan.plan_source,
+                }
+                every.setdefault(coll, []).append(run)
+                gco = float("nan") if g is None else g.n_co_per_min
+                gcr = float("nan") if g is None else g.n_cr_per_min
+                print(
+                    f"{name:16} {seed:4d} {wall:7.1f} {plan.reached_goal!s:>7} "
+                    f"{m.n_co_per_min:6.1f} {m.n_cr_per_min:6.1f} {gco:6.1f} {gcr:6.1f} "
+                    f"{steps:6d} {plan.plan_source}",
+                    flush=True,
+                )
+                if out is not None:
+                    out.write(json.dumps(run) + "\n")
+                    out.flush()
+    if out is not None:
+        out.close()
+    for coll, runs in every.items():
+        _summary(coll, runs)
+    _summary("all", [r for runs in every.values() for r in runs])
+
+
+if __name__ == "__main__":
+    main()
