@@ -237,8 +237,10 @@ def test_end_to_end_tiny_run_and_resume(tmp_path: Path) -> None:
     ran = run_experiment([spec], csv_path, tmp_path, tmp_path / "pol", jobs=1)
     assert ran == 1
     rows = read_rows(csv_path)
-    assert {r["method"] for r in rows} == {"dijkstra", "voronoi", "tcfpp"}
+    assert {r["method"] for r in rows} == {"dijkstra", "voronoi", "guide", "tcfpp"}
     by = {r["method"]: r for r in rows}
+    # the guide tracked alone, no learning, reaches the goal on this map
+    assert by["guide"]["tracking_reached_goal"] == "True" and not by["guide"]["error"]
     assert not by["dijkstra"]["error"], by["dijkstra"]["error"]
     # An untrained network does not cross the map: no plan, and the baselines take the
     # reference path's class, and say so.

@@ -33,6 +33,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=["s1-dots", "s1-two-bars", "s2-dots", "s2-complex"],
         help="case groups (default: all four)",
     )
+    parser.add_argument(
+        "--collection",
+        choices=["frozen", "heldout", "hard"],
+        default=None,
+        help="all groups of a collection instead of --groups (heldout/..., hard/...)",
+    )
+    parser.add_argument(
+        "--learners",
+        nargs="+",
+        default=["tcfpp"],
+        help="tcfpp (Table 1 on the guide), tcfpp-paper (on Algorithm 2's path), tcfpp-fast",
+    )
+    parser.add_argument(
+        "--sensitivity",
+        action="store_true",
+        help="also the link-length, guide-margin and deviation-threshold variants",
+    )
     parser.add_argument("--maps", nargs="+", default=None, help="only these problem names")
     parser.add_argument("--seeds", nargs="+", type=int, default=[0], help="training seeds")
     parser.add_argument("--timesteps", type=int, default=300_000, help="budget per run")
@@ -60,18 +77,40 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _specs(args: argparse.Namespace) -> list[RunSpec]:
     from tcfpp_core.exceptions import InvalidOption
     from tcfpp_core.learning.params import DQNParams
-    from tools.experiment.cases import GROUPS, VARIANTS, build_specs
+    from tools.experiment.cases import (
+        ALL_GROUPS,
+        COLLECTIONS,
+        LEARNERS,
+        SENSITIVITY,
+        VARIANTS,
+        build_specs,
+    )
 
+    if args.collection is not None:
+        groups = list(COLLECTIONS[args.collection])
+        args.groups = (
+            groups if args.collection == "frozen" else [f"{args.collection}/{g}" for g in groups]
+        )
     for g in args.groups:
-        if g not in GROUPS:
-            raise InvalidOption(f"unknown group; known: {sorted(GROUPS)}", "groups")
+        if g not in ALL_GROUPS:
+            raise InvalidOption(f"unknown group; known: {sorted(ALL_GROUPS)}", "groups")
+    for learner in args.learners:
+        if learner not in LEARNERS:
+            raise InvalidOption(f"unknown learner; known: {list(LEARNERS)}", "learners")
     for v in args.variants:
         if v not in VARIANTS:
             raise InvalidOption(f"unknown variant; known: {list(VARIANTS)}", "variants")
     if not 1 <= args.jobs <= 64:
         raise InvalidOption("must be between 1 and 64", "jobs")
     DQNParams(total_timesteps=args.timesteps)  # validates the budget
-    specs = build_specs(args.groups, args.seeds, args.variants, args.timesteps, args.maps)
+    specs = build_specs(
+        args.groups, args.seeds, args.variants, args.timesteps, args.maps, args.learners
+    )
+    if args.sensitivity:
+        sens = [v for vs in SENSITIVITY.values() for v in vs]
+        specs += build_specs(
+            args.groups, args.seeds, sens, args.timesteps, args.maps, args.learners
+        )
     if args.table3:
         specs += build_specs(
             ["s2-dots"], args.seeds, ("pcr-0.0", "pcr-1.0"), args.timesteps, args.maps
@@ -109,7 +148,7 @@ def _report(args: argparse.Namespace) -> dict[str, object]:
     others = sorted(
         {r.get("variant", "") for r in rows}
         - {"default", ""}
-        - {v for v in VARIANTS if v.startswith("pcr-")}
+        - {v for v in VARIANTS if v.startswith(("pcr-", "link-", "margin-", "dev-"))}
     )
     for variant in others:
         (out / f"table2-{variant}.md").write_text(
@@ -120,7 +159,38 @@ def _report(args: argparse.Namespace) -> dict[str, object]:
         )
         if variant != "no-ref":
             figs += plot_fig6(rows, out, Path(args.img), variant=variant)
+    # The complete Table 2 (every row, intervals), the paired comparisons and the
+    # sensitivity table, per collection present in the CSV.
+    from tools.experiment.cases import ALL_GROUPS, COLLECTIONS
+    from tools.experiment.stats import (
+        paired_markdown,
+        sensitivity_markdown,
+        table2_complete_markdown,
+    )
+
+    complete = []
+    present = {r.get("group", "") for r in rows}
+    for coll in COLLECTIONS:
+        names = [
+            g
+            for g in ALL_GROUPS
+            if (g.startswith(f"{coll}/") or (coll == "frozen" and "/" not in g))
+        ]
+        if not present & set(names):
+            continue
+        for name, text in (
+            (f"table2-complete-{coll}.md", table2_complete_markdown(rows, coll)),
+            (f"paired-{coll}.md", paired_markdown(rows, coll)),
+        ):
+            (out / name).write_text(text, encoding="utf-8")
+            complete.append(str(out / name))
+        if any(r.get("variant", "").startswith(("link-", "margin-", "dev-")) for r in rows):
+            (out / f"sensitivity-{coll}.md").write_text(
+                sensitivity_markdown(rows, coll), encoding="utf-8"
+            )
+            complete.append(str(out / f"sensitivity-{coll}.md"))
     return {
+        "complete": complete,
         "table2": str(out / "table2.md"),
         "runs": str(out / "runs.md"),
         "targets": targets,

@@ -10,12 +10,19 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 __all__ = [
+    "ALL_GROUPS",
+    "COLLECTIONS",
     "GROUPS",
     "GROUP_TITLES",
+    "HARD_GROUPS",
+    "HELDOUT_GROUPS",
+    "LEARNERS",
     "METHODS",
     "METHOD_TITLES",
     "PAPER_TABLE2",
     "PAPER_TABLE3",
+    "ROW_METHODS",
+    "SENSITIVITY",
     "VARIANTS",
     "RunSpec",
     "build_specs",
@@ -27,13 +34,44 @@ GROUPS: dict[str, tuple[str, ...]] = {
     "s2-dots": tuple(f"dots-{i}-s2" for i in range(1, 6)),
     "s2-complex": tuple(f"complex-{i}-s2" for i in range(1, 6)),
 }
-"""Case group -> bundled problem names (Table 2's four column groups)."""
+"""Case group -> bundled problem names (Table 2's four column groups): the frozen set, the
+problems of every result so far (``tests/test_maps_frozen.py`` checks their content)."""
+
+HELDOUT_GROUPS: dict[str, tuple[str, ...]] = {
+    "s1-dots": tuple(f"dots-{i}" for i in range(6, 11)),
+    "s1-two-bars": tuple(f"two-bars-{i}" for i in range(6, 11)),
+    "s2-dots": tuple(f"dots-{i}-s2" for i in range(6, 11)),
+    "s2-complex": tuple(f"complex-{i}-s2" for i in range(6, 11)),
+}
+"""The held-out set: the same four groups drawn by the same generators with new seeds
+(``tools/mapgen/heldout.py``), generated once and never used to tune anything."""
+
+HARD_GROUPS: dict[str, tuple[str, ...]] = {
+    "s2-hard": tuple(f"complex-{i}-s2" for i in range(11, 16)),
+}
+"""The harder Scenario 2 group: legs of 11–19 m whose deployed cable touches obstacles on
+the way but not at the start, so that the guide alone has contacts."""
+
+COLLECTIONS: dict[str, dict[str, tuple[str, ...]]] = {
+    "frozen": GROUPS,
+    "heldout": HELDOUT_GROUPS,
+    "hard": HARD_GROUPS,
+}
+"""Collection name -> its groups."""
+
+ALL_GROUPS: dict[str, tuple[str, ...]] = {
+    **GROUPS,
+    **{f"{c}/{g}": names for c in ("heldout", "hard") for g, names in COLLECTIONS[c].items()},
+}
+"""Every group by its CSV name: the frozen groups by their own name (``s1-dots``), the
+others as ``collection/group`` (``heldout/s1-dots``, ``hard/s2-hard``)."""
 
 GROUP_TITLES = {
     "s1-dots": "Scenario 1 (Dots)",
     "s1-two-bars": "Scenario 1 (Two bars)",
     "s2-dots": "Scenario 2 (Dots)",
     "s2-complex": "Scenario 2 (Complex)",
+    "s2-hard": "Scenario 2 (hard: long legs, cable contacts on the way)",
 }
 
 METHODS = ("dijkstra", "voronoi", "tcfpp")
@@ -41,6 +79,9 @@ METHOD_TITLES = {
     "dijkstra": "Homotopic Dijkstra",
     "voronoi": "Homotopic Voronoi",
     "tcfpp": "TCFPP",
+    "guide": "Guide (tracked, no learning)",
+    "tcfpp-paper": "TCFPP-paper (trained on Algorithm 2's path)",
+    "tcfpp-fast": "TCFPP-fast",
 }
 
 PAPER_TABLE2: dict[str, dict[str, tuple[float, float, float]]] = {
@@ -74,9 +115,40 @@ PAPER_TABLE3: dict[float, tuple[str, float, float, float]] = {
 }
 """Paper Table 3 (Scenario 2 Dots): p_cr -> (success, L_path, N_co, N_cr)."""
 
-VARIANTS = ("default", "pcr-0.0", "pcr-1.0", "no-ref")
+SENSITIVITY: dict[str, tuple[str, ...]] = {
+    "link length ℓ [m]": ("link-0.5", "link-1.0"),
+    "guide margin [m]": ("margin-0.25", "margin-1.0"),
+    "deviation threshold d_th [r]": ("dev-1.5", "dev-4.0"),
+}
+"""Sensitivity variants, beside ``default`` (ℓ = 0.2 m, guide margin 0.5 m, d_th = 2.5 r):
+the paper's Eq. 6–7 use unit links, so ℓ ∈ {0.2, 0.5, 1.0} m."""
+
+VARIANTS = (
+    "default",
+    "pcr-0.0",
+    "pcr-1.0",
+    "no-ref",
+    *(v for vs in SENSITIVITY.values() for v in vs),
+)
 """``default``: the paper's reward; ``pcr-X``: cable–robot penalty magnitude X (Table 3,
-the penalty is −X); ``no-ref``: no reference-path term g (§6.3.4 ablation)."""
+the penalty is −X); ``no-ref``: no reference-path term g (§6.3.4 ablation); ``link-X``:
+cable links of X m in training and in every method's tracking; ``margin-X``: the guide
+keeps X m beyond the robot radius; ``dev-X``: the deviation threshold of Eq. 4 is X robot
+radii."""
+
+LEARNERS: dict[str, str] = {
+    "tcfpp": "table1",
+    "tcfpp-paper": "paper",
+    "tcfpp-fast": "fast",
+}
+"""Learner (its CSV ``method``) -> training preset (:mod:`tcfpp_core.learning.presets`):
+``tcfpp`` trains along the guide with Table 1 (the rows of every result so far),
+``tcfpp-paper`` along Algorithm 2's shortest path as the paper does, ``tcfpp-fast`` with
+the fast preset."""
+
+ROW_METHODS = ("dijkstra", "voronoi", "guide", *LEARNERS)
+"""The rows of the complete Table 2: both baselines, the guide tracked with no learning,
+and the three learners."""
 
 
 @dataclass(frozen=True)
@@ -89,6 +161,7 @@ class RunSpec:
         seed: training seed.
         variant: one of :data:`VARIANTS`.
         timesteps: training budget [environment steps].
+        learner: one of :data:`LEARNERS`.
     """
 
     group: str
@@ -96,11 +169,33 @@ class RunSpec:
     seed: int
     variant: str = "default"
     timesteps: int = 300_000
+    learner: str = "tcfpp"
 
     @property
     def key(self) -> str:
-        """Unique id of the run, also its file stem: ``map.variant.tN.sS``."""
-        return f"{self.map_name}.{self.variant}.t{self.timesteps}.s{self.seed}"
+        """Unique id of the run, also its file stem: ``map.variant.tN.sS`` for ``tcfpp``
+        (the keys of every result so far), ``map.variant.learner.tN.sS`` for the others."""
+        if self.learner == "tcfpp":
+            return f"{self.map_name}.{self.variant}.t{self.timesteps}.s{self.seed}"
+        return f"{self.map_name}.{self.variant}.{self.learner}.t{self.timesteps}.s{self.seed}"
+
+    @property
+    def preset(self) -> str:
+        """The learner's training preset."""
+        return LEARNERS[self.learner]
+
+    def _value(self, prefix: str) -> float | None:
+        return float(self.variant[len(prefix) :]) if self.variant.startswith(prefix) else None
+
+    @property
+    def link_length(self) -> float | None:
+        """The cable link length [m] of a ``link-X`` variant, else ``None`` (0.2 m)."""
+        return self._value("link-")
+
+    @property
+    def guide_margin(self) -> float | None:
+        """The guide margin [m] of a ``margin-X`` variant, else ``None`` (0.5 m)."""
+        return self._value("margin-")
 
     @property
     def p_cr(self) -> float | None:
@@ -114,6 +209,9 @@ class RunSpec:
         """``RewardParams`` overrides of the variant (empty for the paper's reward)."""
         if self.p_cr is not None:
             return {"p_cable_robot": self.p_cr}
+        dev = self._value("dev-")
+        if dev is not None:
+            return {"deviation_threshold_radii": dev}
         return {}
 
     @property
@@ -128,21 +226,30 @@ def build_specs(
     variants: tuple[str, ...] | list[str] = ("default",),
     timesteps: int = 300_000,
     maps: tuple[str, ...] | list[str] | None = None,
+    learners: tuple[str, ...] | list[str] = ("tcfpp",),
 ) -> list[RunSpec]:
-    """Runs for every group × map × variant × seed.
+    """Runs for every group × map × variant × learner × seed.
 
     Order: seed-major, then variant, then the i-th map of every group before the
     (i+1)-th (``dots-1, two-bars-1, dots-1-s2, complex-1-s2, dots-2, ...``), so that a
     partly finished experiment already covers every group. ``maps``, if given, keeps only
-    those problem names.
+    those problem names. ``groups`` may name the groups of every collection
+    (:data:`ALL_GROUPS`, e.g. ``heldout/s1-dots``). The fast learner's budget is its
+    preset's (20,000 steps), whatever ``timesteps`` says.
     """
     out = []
-    width = max((len(GROUPS[g]) for g in groups), default=0)
+    width = max((len(ALL_GROUPS[g]) for g in groups), default=0)
     for seed in seeds:
         for variant in variants:
-            for i in range(width):
-                for group in groups:
-                    names = GROUPS[group]
-                    if i < len(names) and (maps is None or names[i] in maps):
-                        out.append(RunSpec(group, names[i], int(seed), variant, int(timesteps)))
+            for learner in learners:
+                steps = _FAST_BUDGET if learner == "tcfpp-fast" else int(timesteps)
+                for i in range(width):
+                    for group in groups:
+                        names = ALL_GROUPS[group]
+                        if i < len(names) and (maps is None or names[i] in maps):
+                            out.append(RunSpec(group, names[i], int(seed), variant, steps, learner))
     return out
+
+
+_FAST_BUDGET = 20_000
+"""The fast preset's budget (``tcfpp_core.learning.presets.FAST_DQN``), as the key says."""

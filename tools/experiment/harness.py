@@ -1,9 +1,9 @@
 """The experiment driver: resumable, parallel runs of :func:`~.run.run_spec` into a CSV.
 
-Resuming: a run whose three rows (TCFPP and both baselines) are already in the CSV without
-an error is skipped, so an interrupted experiment restarted with the same arguments
-continues where it stopped. Rows of a run that failed are appended again when it is
-retried; readers keep the last row per ``(key, method)``.
+Resuming: a run whose learner row is already in the CSV without an error is skipped, so
+an interrupted experiment restarted with the same arguments continues where it stopped.
+Rows of a run that failed are appended again when it is retried; readers keep the last row
+per ``(key, method)``.
 
 Parallelism: runs go to ``jobs`` worker processes (``spawn``: no torch state is inherited
 across a fork), each with one torch thread; only the parent writes the CSV, one run at a
@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from tcfpp_core.exceptions import InvalidOption
-from tools.experiment.cases import RunSpec
+from tools.experiment.cases import LEARNERS, RunSpec
 from tools.experiment.run import CSV_FIELDS, run_spec
 
 __all__ = ["completed_keys", "pending_specs", "read_rows", "run_experiment"]
@@ -39,9 +39,10 @@ def read_rows(csv_path: Path) -> list[dict[str, str]]:
 
 
 def completed_keys(csv_path: Path) -> set[str]:
-    """Keys of runs whose TCFPP row is present without an error."""
+    """Keys of runs whose learner row (``tcfpp``, ``tcfpp-paper``, ``tcfpp-fast``) is
+    present without an error."""
     return {
-        r["key"] for r in read_rows(csv_path) if r.get("method") == "tcfpp" and not r.get("error")
+        r["key"] for r in read_rows(csv_path) if r.get("method") in LEARNERS and not r.get("error")
     }
 
 
@@ -130,7 +131,7 @@ def run_experiment(
                             "method": m,
                             "error": f"{type(exc).__name__}: {exc}",
                         }
-                        for m in ("dijkstra", "voronoi", "tcfpp")
+                        for m in ("dijkstra", "voronoi", "guide", spec.learner)
                     ]
                 _append(csv_path, rows)
                 if on_done:

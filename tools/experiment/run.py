@@ -1,9 +1,11 @@
 """One experiment run: the train-and-plan pipeline, both baselines, their tracked metrics.
 
-TCFPP's row is exactly what a user's training job returns for the same problem, seed and
-settings (:func:`~tcfpp_core.learning.pipeline.train_and_plan` with the default
-:class:`~tcfpp_core.learning.pipeline.PipelineParams` but the budget and the variant's
-reward). The baselines are given the h-signature of the TCFPP plan (§6.3). When no
+The learner's row is exactly what a user's training job returns for the same problem, seed
+and settings (:func:`~tcfpp_core.learning.pipeline.train_and_plan` with the learner's
+preset, :data:`~tools.experiment.cases.LEARNERS`, but the budget and the variant's
+changes). Each run also has a ``guide`` row: the guide tracked alone, no learning. Every
+method is tracked with the same simulation parameters (a ``link-X`` variant's links for
+all of them). The baselines are given the h-signature of the TCFPP plan (§6.3). When no
 policy's plan reaches the goal, its class says little, so the baselines get the reference
 path's signature instead; the rows say which (``signature_source``).
 """
@@ -53,10 +55,10 @@ policy's attempt); ``final_reached_goal`` (TCFPP): the final policy's own plan r
 the goal by tracking."""
 
 
-def _metrics_row(problem: Any, path: Polyline) -> dict[str, Any]:
+def _metrics_row(problem: Any, path: Polyline, sim: Any) -> dict[str, Any]:
     from tcfpp_core.sim.evaluate import evaluate_path
 
-    return _row_of(evaluate_path(problem, path).metrics)
+    return _row_of(evaluate_path(problem, path, sim).metrics)
 
 
 def _row_of(m: Any) -> dict[str, Any]:
@@ -70,17 +72,25 @@ def _row_of(m: Any) -> dict[str, Any]:
 
 
 def pipeline_params(spec: RunSpec) -> Any:
-    """The pipeline settings of a run: the defaults, the budget and the variant's reward."""
-    from tcfpp_core.env.reward import RewardParams
-    from tcfpp_core.learning.params import DQNParams
-    from tcfpp_core.learning.pipeline import PipelineParams
+    """The pipeline settings of a run: the learner's preset, the budget and the variant's
+    reward, link length or guide margin."""
+    from tcfpp_core.learning.presets import preset_params
 
-    reward = replace(RewardParams(), **spec.reward_overrides)
-    return PipelineParams(
-        dqn=DQNParams(total_timesteps=spec.timesteps),
-        reward=reward,
+    base = preset_params(spec.preset, {"total_timesteps": spec.timesteps})
+    out = replace(
+        base,
+        reward=replace(base.reward, **spec.reward_overrides),
         use_reference=spec.use_reference,
     )
+    if spec.link_length is not None:
+        out = replace(
+            out,
+            train_sim=replace(out.train_sim, link_length=spec.link_length),
+            track_sim=replace(out.track_sim, link_length=spec.link_length),
+        )
+    if spec.guide_margin is not None:
+        out = replace(out, guide=replace(out.guide, margin=spec.guide_margin))
+    return out
 
 
 def run_spec(spec: RunSpec, out_dir: Path, policy_dir: Path) -> tuple[list[dict[str, Any]], dict]:
@@ -104,10 +114,11 @@ def run_spec(spec: RunSpec, out_dir: Path, policy_dir: Path) -> tuple[list[dict[
     try:
         problem = load_problem(spec.map_name)
         base["scenario"] = problem.scenario
+        params = pipeline_params(spec)
         t0 = time.monotonic()
         plan = train_and_plan(
             problem,
-            pipeline_params(spec),
+            params,
             seed=spec.seed,
             out_path=policy_dir / f"{spec.key}.zip",
             progress_interval_s=5.0,
@@ -122,17 +133,18 @@ def run_spec(spec: RunSpec, out_dir: Path, policy_dir: Path) -> tuple[list[dict[
             sig, source = plan.plan_h_signature, "tcfpp"
         else:
             sig, source = tuple(plan.reference.h_signature or ()), "reference"
-        paths: dict[str, Polyline] = {"tcfpp": plan.planned_path}
+        learner = spec.learner
+        paths: dict[str, Polyline] = {learner: plan.planned_path, "guide": plan.guide}
         errors: dict[str, str] = {}
         for name, fn in (("dijkstra", homotopic_dijkstra), ("voronoi", homotopic_voronoi)):
             try:
                 paths[name] = fn(problem, sig)
             except Exception as exc:  # a baseline failure must not lose the TCFPP run
                 errors[name] = f"{type(exc).__name__}: {exc}"
-        for method in ("dijkstra", "voronoi", "tcfpp"):
+        for method in ("dijkstra", "voronoi", "guide", learner):
             row = dict(base, method=method, h_signature=json.dumps(list(sig)))
             row["signature_source"] = source
-            if method == "tcfpp":
+            if method == learner:
                 row.update(
                     _row_of(plan.metrics),
                     plan_source=plan.plan_source,
@@ -146,7 +158,7 @@ def run_spec(spec: RunSpec, out_dir: Path, policy_dir: Path) -> tuple[list[dict[
                 record["paths"][method] = [list(p) for p in paths[method]]
             elif method in paths:
                 try:
-                    row.update(_metrics_row(problem, paths[method]))
+                    row.update(_metrics_row(problem, paths[method], params.track_sim))
                 except Exception as exc:
                     row["error"] = f"{type(exc).__name__}: {exc}"
                 record["paths"][method] = [list(p) for p in paths[method]]
@@ -159,7 +171,8 @@ def run_spec(spec: RunSpec, out_dir: Path, policy_dir: Path) -> tuple[list[dict[
         record["tracking_reached_goal"] = plan.reached_goal
     except Exception as exc:
         detail = traceback.format_exception_only(type(exc), exc)[-1].strip()
-        rows = [dict(base, method=m, error=detail) for m in ("dijkstra", "voronoi", "tcfpp")]
+        methods = ("dijkstra", "voronoi", "guide", spec.learner)
+        rows = [dict(base, method=m, error=detail) for m in methods]
         record["error"] = detail
     (out_dir / "paths").mkdir(parents=True, exist_ok=True)
     (out_dir / "paths" / f"{spec.key}.json").write_text(

@@ -49,7 +49,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -65,7 +65,7 @@ from tcfpp_core.maps import load_problem
 from tcfpp_core.mission.settle import settle_cable
 from tcfpp_core.mission.state import CableState, PoseTuple, advance, initial_state
 from tcfpp_core.problem import Problem, problem_from_dict, problem_to_dict
-from tcfpp_core.sim.evaluate import evaluate_path
+from tcfpp_core.sim.evaluate import Evaluation, evaluate_path
 from tcfpp_core.sim.robot import ACTIONS
 from tcfpp_core.sim.simulator import TetheredSim
 from tools.mapgen._writer import BUNDLED_DATA, write_or_check
@@ -167,14 +167,31 @@ def _candidates(problem: Problem, cable: Polyline) -> list[Point]:
     return [p for _, p in out[:_MAX_CANDIDATES]]
 
 
-def build_scenario2(name: str) -> dict[str, Any]:
+def build_scenario2(
+    name: str,
+    *,
+    source: Problem | None = None,
+    accept: Callable[[Problem, Polyline, Evaluation], bool] | None = None,
+    out_name: str | None = None,
+    note: str = "",
+    limit: int | None = None,
+) -> dict[str, Any]:
     """The Scenario 2 problem JSON generated from the bundled Scenario 1 map ``name``.
+
+    Args:
+        name: the Scenario 1 map.
+        source: that map's problem, if it is not bundled (yet); else it is loaded.
+        accept: a further test of a candidate leg, given the leg, its reference path and
+            the tracking of its guide (with the trace): the harder group's rule.
+        out_name: the problem's name (default ``<name>-s2``).
+        note: a sentence added to the description.
+        limit: try at most this many goals (farthest first); ``None``: all of them.
 
     Raises:
         InvalidProblem: the Scenario 1 tracking did not reach its goal, or no next goal
             passes the checks (field ``name``).
     """
-    p1 = load_problem(name)
+    p1 = source if source is not None else load_problem(name)
     s1_path = _guide(p1)
     if s1_path is None:
         raise InvalidProblem(f"{name} has no feasible reference path", "name")
@@ -185,12 +202,12 @@ def build_scenario2(name: str) -> dict[str, Any]:
     x, y, th = after.pose.x, after.pose.y, after.pose.theta
     cable = after.nodes
     base = problem_to_dict(p1)
-    base["name"] = f"{name}-s2"
+    base["name"] = out_name or f"{name}-s2"
     base["start"] = {"x": _round(x), "y": _round(y), "theta": _round(th)}
     base["cable"]["nodes"] = [[_round(a), _round(b)] for a, b in cable]
     # the deployed cable may exceed nothing: keep the Scenario 1 cable length
     staged = problem_from_dict({**base, "goal": {"x": p1.start.x, "y": p1.start.y}})
-    for gx, gy in _candidates(staged, staged.cable.nodes or cable):
+    for gx, gy in _candidates(staged, staged.cable.nodes or cable)[:limit]:
         data = {**base, "goal": {"x": gx, "y": gy}}
         data["description"] = (
             f"Scenario 2 from {name}: start pose and deployed cable are the final state of a "
@@ -198,7 +215,7 @@ def build_scenario2(name: str) -> dict[str, Any]:
             f"class, then a turn on the spot to face the next goal's route; the next goal "
             f"({gx:g}, {gy:g}) is the admissible free point farthest from the robot that "
             "keeps clear of the obstacles, the walls and the cable, whose reference path "
-            "does not run back along the cable, and which tracking reaches."
+            "does not run back along the cable, and which tracking reaches." + note
         )
         try:
             prob = problem_from_dict(data)
@@ -216,8 +233,13 @@ def build_scenario2(name: str) -> dict[str, Any]:
             data["cable"] = {**base["cable"], "nodes": nodes}
             leg = problem_from_dict(data)
             guide = _guide(leg)
-            if guide is None or not evaluate_path(leg, guide).metrics.reached_goal:
+            if guide is None:
+                continue
+            ev = evaluate_path(leg, guide, record_trace=accept is not None)
+            if not ev.metrics.reached_goal:
                 continue  # the cable's full length stops the robot short of the goal
+            if accept is not None and not accept(leg, route, ev):
+                continue
         except TcfppError:
             continue
         order = ["name", "description", "map", "robot", "start", "goal", "cable"]

@@ -1,0 +1,51 @@
+"""The benchmark sets are frozen: their problems' content may not change.
+
+The twenty problems of Table 2 were changed several times after results had been seen;
+from now on they are fixed, and so is the held-out set (``tools/mapgen/heldout.py``),
+which nothing is tuned on. Each problem's content hash (SHA-256 of its canonical JSON,
+:func:`~tcfpp_core.learning.train.problem_hash`, first 16 hex digits) is listed here; a
+generator change that moves a problem fails this test, and such a change needs new names.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from tcfpp_core.learning.train import problem_hash
+from tcfpp_core.maps import load_problem
+from tools.experiment.cases import COLLECTIONS
+
+FROZEN = {
+    "dots-1": "56f04ea77dfb15c0",
+    "dots-2": "ae45c07ca3703d92",
+    "dots-3": "d6d0ea8620b4c550",
+    "dots-4": "f47f155f10dfabeb",
+    "dots-5": "24aa6261143fb255",
+    "two-bars-1": "7a043e1e0e34d66c",
+    "two-bars-2": "89247e3a74c4dd8a",
+    "two-bars-3": "7d28b57ed236f03d",
+    "two-bars-4": "54484e875fc77ddc",
+    "two-bars-5": "28ece75d0aef7e04",
+    "dots-1-s2": "f6d59cbdc5503e21",
+    "dots-2-s2": "88102503aab63f87",
+    "dots-3-s2": "9c517ba34a6dfbbd",
+    "dots-4-s2": "8de34c714af50d06",
+    "dots-5-s2": "34bcc421721fc1db",
+    "complex-1-s2": "9ad3387f60eb2a43",
+    "complex-2-s2": "f078bc29030fa8b9",
+    "complex-3-s2": "26665610fc5a99d2",
+    "complex-4-s2": "c809f8bdceb5d1f7",
+    "complex-5-s2": "9425093270ee0040",
+}
+
+HELDOUT: dict[str, str] = {}
+
+
+@pytest.mark.parametrize("name", sorted(FROZEN))
+def test_a_frozen_problem_keeps_its_content(name: str) -> None:
+    assert problem_hash(load_problem(name))[:16] == FROZEN[name]
+
+
+def test_the_frozen_collection_is_exactly_the_twenty_problems() -> None:
+    names = [n for group in COLLECTIONS["frozen"].values() for n in group]
+    assert len(names) == 20 and set(names) == set(FROZEN)
