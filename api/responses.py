@@ -275,7 +275,9 @@ class TrainingProgressOut(_Out):
     steps_per_s: float | None = Field(default=None, description="mean speed [steps/s]")
     eta_s: float | None = Field(default=None, description="estimated remaining time [s]")
     stage: str | None = Field(
-        default=None, description="queued, reference, training, planning or done"
+        default=None,
+        description="queued, reference, demonstrations, pretraining, training, evaluating, "
+        "planning or done",
     )
     updated_at: float | None = Field(
         default=None, description="when the worker wrote it [Unix time, s]"

@@ -153,10 +153,18 @@ class EvaluationIn(_In):
 
 
 class TrainingIn(_In):
-    """DQN options (paper Table 1 defaults; every field optional)."""
+    """A training preset and DQN options overriding it (every field optional)."""
 
+    preset: Literal["fast", "table1", "paper"] | None = Field(
+        default=None,
+        description="fast (default: demonstrations, pre-training, early stop; a plan in "
+        "seconds), table1 (Table 1, 300000 steps, reward g on the guide) or paper (Table 1, "
+        "reward g on Algorithm 2's shortest path)",
+    )
     total_timesteps: Int | None = Field(
-        default=None, description="training budget [environment steps]; default 300000"
+        default=None,
+        description="training budget [environment steps]; default the preset's "
+        "(fast 20000, else 300000)",
     )
     seed: Int | None = Field(default=None, description="seeds everything; default 0")
     learning_rate: Num | None = Field(default=None, description="Adam learning rate; 1e-3")
@@ -178,6 +186,9 @@ class TrainingIn(_In):
     exploration_final_eps: Num | None = Field(default=None, description="final ε; 0.05")
     net_arch: list[Int] | None = Field(
         default=None, max_length=8, description="hidden layer widths; [256, 256]"
+    )
+    fourier_octaves: Int | None = Field(
+        default=None, description="Fourier-feature octaves of the observation (fast: 6)"
     )
     train_freq: Int | None = Field(
         default=None, description="environment steps per gradient update round; 4"
