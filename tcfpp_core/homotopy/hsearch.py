@@ -55,6 +55,7 @@ __all__ = [
     "Adjacency",
     "ClassEnumerator",
     "ClassPath",
+    "TargetSearch",
     "enumerate_classes",
     "h_augmented_shortest_path",
     "shortest_path_in_class",
@@ -68,6 +69,14 @@ DEFAULT_MAX_EXTRA = 8
 """Letters a partial word may exceed the target by in :func:`h_augmented_shortest_path`."""
 
 _TAUT_TOL = 1e-9
+
+GRAPH_HEURISTIC_MIN_VERTICES = 256
+"""On graphs with more vertices than this, the A* heuristic is the shortest distance to the
+goal in the visibility graph itself, whatever the class (one Dijkstra run, scipy): a lower
+bound on every completion, hence admissible, and consistent, and far tighter than the
+straight line in a cluttered map, where thousands of (vertex, word) states are within a
+few centimetres of the optimum by the straight-line bound. On small maps the straight
+line is cheaper than the Dijkstra run it would save."""
 
 Adjacency: TypeAlias = list[list[tuple[int, float, HSignature]]]
 """``adj[u]`` lists ``(v, length [m], letters crossed going u -> v)``."""
@@ -159,7 +168,10 @@ class ClassEnumerator(Iterator[ClassPath]):
         )
         self._pts = pts
         gx, gy = tg.entry
-        self._h = np.hypot(pts[:, 0] - gx, pts[:, 1] - gy).tolist()
+        euclid = np.hypot(pts[:, 0] - gx, pts[:, 1] - gy)
+        if n > GRAPH_HEURISTIC_MIN_VERTICES and tg.nbrs:
+            euclid = np.maximum(euclid, _graph_distances(graph, tg, n))
+        self._h = euclid.tolist()
         self._wedge = graph.wedge
         self._extra: dict[int, list[Edge]] = {}
         self._term_adj: dict[int, list[Edge]] = {self._s: [], self._t: []}
@@ -275,6 +287,125 @@ class ClassEnumerator(Iterator[ClassPath]):
         raise StopIteration
 
 
+class TargetSearch(ClassEnumerator):
+    """The shortest start→goal path of one class ``target``, in few expansions.
+
+    The shortest path of a class is taut, and the letters a taut path crosses, read along
+    it, are already reduced: two adjacent crossings of one ray in opposite directions
+    would bound, with the ray between them, a region that no other ray enters (rays are
+    parallel and the crossings are adjacent), hence one without an obstacle, and
+    tightening the path across it would shorten it. So every prefix of that path carries
+    a *prefix* of the target word, and the search keeps only such states: a vertex and a
+    prefix length, ``O(V |target|)`` states instead of one per class. It yields at most one
+    path, of the target class; iterating it again ends. ``bound`` and ``max_expansions``
+    keep their meaning; nothing found (``StopIteration`` at once) means no path of that
+    class within the bound, unless ``budget_exhausted``.
+    """
+
+    def __init__(
+        self,
+        graph: VisibilityGraph,
+        start: Point,
+        goal: Point,
+        target: HSignature,
+        *,
+        bound: float = math.inf,
+        max_expansions: int = DEFAULT_MAX_EXPANSIONS,
+        with_paths: bool = True,
+    ) -> None:
+        super().__init__(
+            graph, start, goal, bound=bound, max_expansions=max_expansions, with_paths=with_paths
+        )
+        self.target = tuple(target)
+        # the word the walk entry_start -> entry_goal must carry
+        self._body = concat_words(self.target, invert(self._tail))
+        self._done = False
+
+    def __next__(self) -> ClassPath:
+        if self._done:
+            raise StopIteration
+        self._done = True
+        body = self._body
+        nb = len(body)
+        hh = self._h
+        n = self.graph.n_vertices
+        wedge = self._wedge
+        t_node = self._t
+        bound = self.bound
+        tol = _TAUT_TOL
+        push, pop = heapq.heappush, heapq.heappop
+        h0 = self._start.lead_word
+        if body[: len(h0)] != h0:
+            raise StopIteration
+        closed: set[tuple[int, int]] = set()
+        heap: list[tuple[float, float, int, int, int, tuple[float, float] | None, _Record | None]]
+        heap = [(hh[self._s], 0.0, 0, self._s, len(h0), None, None)]
+        counter = 0
+        while heap:
+            if self.expansions >= self.max_expansions:
+                self.budget_exhausted = True
+                break
+            _f, g, _, node, k, din, parent = pop(heap)
+            if (node, k) in closed:
+                continue
+            closed.add((node, k))
+            self.expansions += 1
+            record = (node, parent)
+            if node == t_node and k == nb:
+                length = g + self._legs
+                if not self.with_paths:
+                    return ClassPath(self.target, (), length)
+                pts = self._path(record)
+                if self._start.entry != self._start.point:
+                    pts.insert(0, self._start.point)
+                if self._goal.entry != self._goal.point:
+                    pts.append(self._goal.point)
+                return ClassPath(self.target, tuple(pts), length)
+            check = node < n and din is not None
+            ix = iy = wx = wy = c_in = 0.0
+            if check:
+                assert din is not None
+                ix, iy = din
+                wx, wy = wedge[node]
+                c_in = ix * wy - iy * wx
+            for v, ln, w, dx, dy in self._edges(node):
+                k2 = k + len(w)
+                if k2 > nb or (w and body[k:k2] != w):
+                    continue
+                if check:
+                    turn = ix * dy - iy * dx
+                    if (turn > tol or turn < -tol) and (
+                        turn * c_in < -tol or turn * (dx * wy - dy * wx) < -tol
+                    ):
+                        continue
+                g2 = g + ln
+                f2 = g2 + hh[v]
+                if f2 > bound or (v, k2) in closed:
+                    continue
+                counter += 1
+                push(heap, (f2, g2, counter, v, k2, (dx, dy), record))
+        raise StopIteration
+
+
+def _graph_distances(graph: VisibilityGraph, goal: Terminal, n: int) -> np.ndarray:
+    """Shortest distance [m] from every vertex (and the two terminals) to the goal's entry
+    in ``graph`` plus the goal's edges, ignoring classes; ``inf`` where unreachable. The
+    start terminal's entry gets 0 (the Euclidean bound is kept for it by the caller)."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    rows, cols, vals = graph.edge_arrays
+    t = n + 1
+    k = len(goal.nbrs)
+    rows2 = np.concatenate((rows, np.full(k, t), np.asarray(goal.nbrs)))
+    cols2 = np.concatenate((cols, np.asarray(goal.nbrs), np.full(k, t)))
+    vals2 = np.concatenate((vals, np.asarray(goal.lengths), np.asarray(goal.lengths)))
+    mat = csr_matrix((vals2, (rows2, cols2)), shape=(n + 2, n + 2))
+    dist = np.asarray(dijkstra(mat, directed=False, indices=t), dtype=np.float64)
+    dist[n] = 0.0
+    return dist
+
+
 def enumerate_classes(
     wmap: WorldMap,
     radius: float,
@@ -328,15 +459,15 @@ def shortest_path_in_class(
             found), or start and goal are not connected.
     """
     target = tuple(int(x) for x in h_signature)
-    it = enumerate_classes(
-        wmap,
-        radius,
-        start,
-        goal,
-        bound=bound,
-        quad_segs=quad_segs,
-        max_expansions=max_expansions,
+    graph = visibility_graph(wmap, radius, quad_segs)
+    it: ClassEnumerator = TargetSearch(
+        graph, start, goal, target, bound=bound, max_expansions=max_expansions
     )
+    for cp in it:
+        return cp.path
+    # Not found by the targeted search: enumerate the classes (a safety net; by the
+    # argument of TargetSearch it finds nothing more unless the budget ran out).
+    it = ClassEnumerator(graph, start, goal, bound=bound, max_expansions=max_expansions)
     for cp in it:
         if cp.h_signature == target:
             return cp.path

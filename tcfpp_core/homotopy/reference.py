@@ -31,10 +31,11 @@ robot's path is also a cable path), so each cable look-up has a finite bound too
 Clearance and guide (ours, not the paper's). The class is chosen as above, for a disc of
 the robot's radius. The returned path is then the shortest path *of that class* for a disc
 of ``radius + clearance`` (``robot.clearance``), so it keeps the safety margin wherever the
-class allows it; where a gap of the class is narrower, the margin is halved, then dropped
-(the path keeps what room there is) and ``clearance.below_margin`` lists the segments
-that come closer than ``radius + clearance`` to an obstacle or a wall. The ``guide`` is the
-same class drawn for ``radius + clearance + guide_margin`` (with the same fallback): a
+class allows it; where a gap of the class is narrower, it is the path for the radius alone
+(the shortest of the class: it keeps what room there is) and ``clearance.below_margin``
+lists the segments that come closer than ``radius + clearance`` to an obstacle or a wall.
+The ``guide`` is the same class drawn for ``radius + kept + guide_margin`` (else the
+returned path itself): a
 path a pure-pursuit tracker can follow without touching anything, cheap enough for the
 synchronous call (one more search on a cached graph). Neither changes the class, hence
 neither changes the cable or the feasibility.
@@ -55,6 +56,7 @@ from tcfpp_core.homotopy.hsearch import (
     DEFAULT_MAX_EXPANSIONS,
     ClassEnumerator,
     ClassPath,
+    TargetSearch,
     shortest_path_in_class,
 )
 from tcfpp_core.homotopy.signature import concat, h_signature
@@ -359,6 +361,7 @@ class _CableOracle:
         report_budget: int,
     ) -> None:
         self.length = length
+        self._graph, self._base, self._goal, self._budget = graph, base, goal, budget
         self.feasibility = _CableLengths(
             ClassEnumerator(
                 graph, base, goal, bound=length, max_expansions=budget, with_paths=False
@@ -378,7 +381,24 @@ class _CableOracle:
     def look_up(self, g: HSignature, cap: float) -> tuple[float | None, bool, float | None]:
         """``(required length or None, feasible, lower bound when the length is None)``
         for cable class ``g``; ``cap`` bounds the length (taut current cable plus the
-        candidate's length)."""
+        candidate's length).
+
+        A targeted search for ``g`` (:class:`TargetSearch`) answers first; the lazily
+        advanced enumeration (complete within ``L``) only when it finds nothing."""
+        found = next(
+            TargetSearch(
+                self._graph,
+                self._base,
+                self._goal,
+                g,
+                bound=max(self.length, cap),
+                max_expansions=self._budget,
+                with_paths=False,
+            ),
+            None,
+        )
+        if found is not None:
+            return found.length, found.length < self.length, None
         req = self.feasibility.required(g, cap=self.length)
         if req is not None:
             return req, req < self.length, None
@@ -605,11 +625,11 @@ def _draw(
     h, length = result.h_signature, result.length or path_length(result.reference_path)
     path, kept = result.reference_path, 0.0
     if c > 0:
-        drawn = _in_class(problem, params, h, length, [c, c / 2.0])
+        drawn = _in_class(problem, params, h, length, [c])
         if drawn is not None:
             path, kept = drawn
     g = params.guide_margin
-    guide_drawn = _in_class(problem, params, h, length, [c + g, c + g / 2.0]) if g > 0 else None
+    guide_drawn = _in_class(problem, params, h, length, [kept + g]) if g > 0 else None
     guide = guide_drawn[0] if guide_drawn is not None else path
     r = problem.robot.radius
     field = clearance_field(problem.map)

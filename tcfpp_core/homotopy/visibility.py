@@ -34,8 +34,9 @@ from __future__ import annotations
 
 import math
 import threading
+from collections.abc import Iterator
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 import shapely
@@ -168,6 +169,18 @@ class VisibilityGraph:
     def n_vertices(self) -> int:
         """Number of graph vertices."""
         return int(self.vertices.shape[0])
+
+    @cached_property
+    def edge_arrays(self) -> tuple[np.ndarray, np.ndarray, FloatArray]:
+        """The directed edges as arrays ``(from, to, length [m])`` (for scipy's graphs)."""
+        rows = [u for u, adj in enumerate(self.adjacency) for _ in adj]
+        cols = [e[0] for adj in self.adjacency for e in adj]
+        vals = [e[1] for adj in self.adjacency for e in adj]
+        return (
+            np.asarray(rows, dtype=np.int64),
+            np.asarray(cols, dtype=np.int64),
+            np.asarray(vals, dtype=np.float64),
+        )
 
     @property
     def n_edges(self) -> int:
@@ -302,6 +315,35 @@ def erode_boundary(shape: BaseGeometry, radius: float, quad_segs: int) -> BaseGe
     return shape.difference(shapely.union_all(hulls))
 
 
+_PAIR_CHUNK = 262_144
+"""Vertex pairs tested per batch: memory stays ``O(n + chunk)``, not ``O(n^2)``."""
+
+
+def _candidate_pairs(
+    verts: FloatArray, prevs: FloatArray, nexts: FloatArray, comps: np.ndarray
+) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """Batches ``(i, j)``, ``i < j``, of vertex pairs of one component whose segment is
+    tangent at both ends (only those can carry a shortest path), without building the
+    ``n^2`` pair array: rows ``i`` are taken in blocks of about :data:`_PAIR_CHUNK` pairs.
+    """
+    n = verts.shape[0]
+    i = 0
+    while i < n - 1:
+        rows = max(1, min(n - 1 - i, _PAIR_CHUNK // n))
+        a = np.arange(i, i + rows)[:, None]
+        j = np.arange(n)[None, :]
+        ii, jj = np.nonzero((j > a) & (comps[j] == comps[a]))
+        ii = ii + i
+        i += rows
+        if ii.size == 0:
+            continue
+        ok = _tangent_at(verts[ii], prevs[ii], nexts[ii], verts[jj]) & _tangent_at(
+            verts[jj], prevs[jj], nexts[jj], verts[ii]
+        )
+        if ok.any():
+            yield ii[ok], jj[ok]
+
+
 @lru_cache(maxsize=_GRAPH_CACHE_SIZE)
 def _build(wmap: WorldMap, radius: float, quad_segs: int) -> VisibilityGraph:
     r = radius
@@ -321,24 +363,18 @@ def _build(wmap: WorldMap, radius: float, quad_segs: int) -> VisibilityGraph:
     n = verts.shape[0]
     adjacency: list[list[Edge]] = [[] for _ in range(n)]
     if n > 1:
-        ii, jj = np.triu_indices(n, k=1)
-        same = comps[ii] == comps[jj]
-        ii, jj = ii[same], jj[same]
-        ok = _tangent_at(verts[ii], prevs[ii], nexts[ii], verts[jj]) & _tangent_at(
-            verts[jj], prevs[jj], nexts[jj], verts[ii]
-        )
-        ii, jj = ii[ok], jj[ok]
-        lines = shapely.linestrings(np.stack((verts[ii], verts[jj]), axis=1))
-        vis = np.asarray(shapely.covers(test_region, lines), dtype=bool)
-        ii, jj = ii[vis], jj[vis]
-        lengths = np.hypot(*(verts[jj] - verts[ii]).T)
-        words = segment_words(verts[ii], verts[jj], wmap.anchors)
-        unit = (verts[jj] - verts[ii]) / np.maximum(lengths, 1e-300)[:, None]
-        for i, j, ln, w, (dx, dy) in zip(
-            ii.tolist(), jj.tolist(), lengths.tolist(), words, unit.tolist(), strict=True
-        ):
-            adjacency[i].append((j, ln, w, dx, dy))
-            adjacency[j].append((i, ln, tuple(-x for x in reversed(w)), -dx, -dy))
+        for ii, jj in _candidate_pairs(verts, prevs, nexts, comps):
+            lines = shapely.linestrings(np.stack((verts[ii], verts[jj]), axis=1))
+            vis = np.asarray(shapely.covers(test_region, lines), dtype=bool)
+            ii, jj = ii[vis], jj[vis]
+            lengths = np.hypot(*(verts[jj] - verts[ii]).T)
+            words = segment_words(verts[ii], verts[jj], wmap.anchors)
+            unit = (verts[jj] - verts[ii]) / np.maximum(lengths, 1e-300)[:, None]
+            for i, j, ln, w, (dx, dy) in zip(
+                ii.tolist(), jj.tolist(), lengths.tolist(), words, unit.tolist(), strict=True
+            ):
+                adjacency[i].append((j, ln, w, dx, dy))
+                adjacency[j].append((i, ln, tuple(-x for x in reversed(w)), -dx, -dy))
     da = prevs - verts
     dc = nexts - verts
     wedge_arr = (
