@@ -3,9 +3,10 @@
 A 30 m x 50 m map_server map at 0.05 m (600 x 1000 cells, trinary PGM): an outer wall
 0.25 m thick with unknown space beyond a bevelled corner, three columns of fifteen
 shelving rows (6.5 m x 0.8 m, 2.2 m cross aisles, 3.5 m main aisles), square pillars
-(0.4 m) in the main aisles, single-cell posts between them, and a few round columns and an L-shaped
-dock (non-rectangular blobs): 100+ obstacles. Deterministic: ``python -m tools.mapgen.warehouse`` rewrites the
-files, ``--check`` compares them with the committed ones.
+(0.4 m) in the main aisles, single-cell posts between them, and a few round columns and
+an L-shaped dock (non-rectangular blobs): 100+ obstacles. Deterministic:
+``python -m tools.mapgen.warehouse`` rewrites the files, ``--check`` compares them with
+the committed ones.
 """
 
 from __future__ import annotations
