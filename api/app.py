@@ -98,6 +98,10 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
         app.include_router(module.router, dependencies=auth)
     app.include_router(health.router)
     # Outermost first: metrics see every answer, including a 413 from the body limit.
-    app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
+    app.add_middleware(
+        BodyLimitMiddleware,
+        max_bytes=settings.max_body_bytes,
+        per_path={"/v1/maps": settings.max_map_bytes},
+    )
     app.add_middleware(MetricsMiddleware, requests=requests, latency=latency)
     return app

@@ -42,22 +42,27 @@ class BodyLimitMiddleware:
     """413 for a body above ``max_bytes``, by its Content-Length or as it streams in.
 
     The body is buffered (it is at most ``max_bytes``) and replayed to the app, so an
-    oversized chunked body is refused before the app sees any of it.
+    oversized chunked body is refused before the app sees any of it. ``per_path`` gives
+    other limits for exact paths (``POST /v1/maps`` takes map images).
     """
 
-    def __init__(self, app: ASGIApp, max_bytes: int) -> None:
+    def __init__(
+        self, app: ASGIApp, max_bytes: int, per_path: dict[str, int] | None = None
+    ) -> None:
         self.app = app
-        self.max_bytes = max_bytes
+        self.default_max_bytes = max_bytes
+        self.per_path = dict(per_path or {})
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
-        detail = f"the request body is larger than {self.max_bytes} bytes"
+        max_bytes = self.per_path.get(scope.get("path", ""), self.default_max_bytes)
+        detail = f"the request body is larger than {max_bytes} bytes"
         for name, value in scope.get("headers", []):
             if name == b"content-length":
                 try:
-                    too_big = int(value) > self.max_bytes
+                    too_big = int(value) > max_bytes
                 except ValueError:
                     too_big = False
                 if too_big:
@@ -72,7 +77,7 @@ class BodyLimitMiddleware:
                 break
             chunk = msg.get("body", b"")
             size += len(chunk)
-            if size > self.max_bytes:
+            if size > max_bytes:
                 await _send_problem(send, scope["path"], 413, "Body too large", detail)
                 return
             chunks.append(chunk)

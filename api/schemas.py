@@ -53,18 +53,38 @@ class PolygonIn(_In):
 ObstacleIn = Annotated[RectangleIn | PolygonIn, Field(discriminator="type")]
 
 
+class FrameIn(_In):
+    """Where the grid frame lies in the map frame (a map_server YAML's ``origin``)."""
+
+    frame_id: str = Field(default="map", min_length=1, max_length=200)
+    origin: list[float] = Field(
+        default_factory=lambda: [0.0, 0.0, 0.0],
+        min_length=2,
+        max_length=3,
+        description="[x, y, yaw] [m, m, rad]",
+    )
+
+
 class MapIn(_In):
-    """The world ``[0, width] x [0, height]`` [m]; obstacle k is the k-th entry (1-based)."""
+    """The world ``[0, width] x [0, height]`` [m]; obstacle k is the k-th entry (1-based).
+
+    ``boundary`` (the free space's outer wall) and ``frame`` come from an imported map
+    (``POST /v1/maps``, ``docs/real-maps.md``)."""
 
     width: float = Field(gt=0)
     height: float = Field(gt=0)
     obstacles: list[ObstacleIn] = Field(default_factory=list)
+    boundary: list[PointIn] | None = Field(default=None, min_length=3, max_length=4096)
+    frame: FrameIn | None = None
 
 
 class RobotIn(_In):
     """The robot disc."""
 
     radius: float = Field(default=0.5, gt=0, description="[m], paper §5.3: 0.5")
+    clearance: float | None = Field(
+        default=None, ge=0, le=10, description="safety margin beyond the radius [m], default 0.1"
+    )
 
 
 class PoseIn(_In):
@@ -84,9 +104,11 @@ class CableIn(_In):
 
 
 class ProblemIn(_In):
-    """A planning problem (the body of ``POST /v1/reference-paths``)."""
+    """A planning problem (the body of ``POST /v1/reference-paths``): ``map`` inline, or
+    ``map_id`` naming a map stored with ``POST /v1/maps``."""
 
-    map: MapIn
+    map: MapIn | None = None
+    map_id: str | None = Field(default=None, min_length=1, max_length=100)
     robot: RobotIn | None = None
     start: PoseIn
     goal: PoseIn

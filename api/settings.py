@@ -21,6 +21,11 @@ class ApiSettings(ServiceSettings):
         description="Comma-separated API keys; each key is a tenant. Empty: no "
         "authentication, one anonymous tenant.",
     )
+    max_map_bytes: int = Field(
+        default=64 * 1_048_576,
+        ge=1024,
+        description="Largest body of POST /v1/maps (a map image or grid) [bytes].",
+    )
     max_body_bytes: int = Field(
         default=1_048_576, ge=1024, description="Largest request body accepted [bytes]."
     )

@@ -13,7 +13,10 @@ from tcfpp_core.problem import Problem, problem_from_dict
 
 def read_json(path: str, what: str = "file") -> Any:
     """Decode a JSON file (``-`` is stdin); malformed JSON raises ``json.JSONDecodeError``."""
-    text = sys.stdin.read() if path == "-" else Path(path).read_text(encoding="utf-8")
+    try:
+        text = sys.stdin.read() if path == "-" else Path(path).read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise json.JSONDecodeError(f"{what} {path}: not UTF-8 text", "", 0) from None
     try:
         return json.loads(text)
     except json.JSONDecodeError as exc:
@@ -30,6 +33,17 @@ def read_problem(path: str) -> Problem:
     if not isinstance(data, dict):
         raise InvalidProblem("the problem must be a JSON object", "problem")
     return problem_from_dict(data)
+
+
+def read_problem_with_map(path: str, map_doc: Any) -> Problem:
+    """Read a problem and plan it on ``map_doc``: ``tcfpp import-map``'s output (its
+    ``map``) or a ``problem.map`` object, replacing the problem's own map if any."""
+    data = read_json(path, "problem")
+    if not isinstance(data, dict):
+        raise InvalidProblem("the problem must be a JSON object", "problem")
+    if isinstance(map_doc, dict) and isinstance(map_doc.get("map"), dict):
+        map_doc = map_doc["map"]
+    return problem_from_dict({**data, "map": map_doc})
 
 
 def print_json(obj: Any) -> None:

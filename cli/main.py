@@ -28,6 +28,7 @@ from tcfpp_core.exceptions import TcfppError
 COMMANDS: dict[str, tuple[str, str]] = {
     "reference-path": ("cli.reference", "compute the homotopy-aware reference path"),
     "maps": ("cli.maps", "list the bundled maps, or print one as a problem"),
+    "import-map": ("cli.import_map", "import a map_server, OccupancyGrid or GeoJSON map"),
     "simulate": ("cli.simulate", "track a path with pure pursuit and print its metrics"),
     "render": ("cli.render", "draw a problem, paths and a trace to a PNG"),
     "train": ("cli.train", "train a TCFPP policy with DQN and print the planned path"),

@@ -1,4 +1,7 @@
-"""``tcfpp reference-path PROBLEM.json [--method default|yen] [--k 120]``.
+"""``tcfpp reference-path PROBLEM.json [--map MAP.json] [--method default|yen] [--k 120]``.
+
+``--map`` takes the output of ``tcfpp import-map`` (or a ``problem.map`` object) and plans
+on it: PROBLEM.json then needs only the robot, start, goal and cable, in the map's frame.
 
 Prints the response JSON of Algorithm 2 (see ``docs/homotopy.md``) on stdout. Exit code
 0 with ``"feasible": false`` when the goal is unreachable with this cable; 2 (one line on
@@ -17,6 +20,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Declare the command's arguments."""
     parser.add_argument("problem", metavar="PROBLEM.json", help="problem JSON file ('-': stdin)")
     parser.add_argument(
+        "--map",
+        metavar="MAP.json",
+        help="the map to plan on: the output of 'tcfpp import-map' (replaces problem.map)",
+    )
+    parser.add_argument(
         "--method",
         choices=("default", "yen"),
         default="default",
@@ -30,10 +38,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Compute and print the reference path; returns the exit code."""
-    from cli._io import print_json, read_problem
+    from cli._io import print_json, read_json, read_problem, read_problem_with_map
     from tcfpp_core.homotopy.reference import HomotopyParams, compute_reference_path
 
-    problem = read_problem(args.problem)
+    if args.map:
+        problem = read_problem_with_map(args.problem, read_json(args.map, "map"))
+    else:
+        problem = read_problem(args.problem)
     params = HomotopyParams(method=args.method, k=args.k)
     result = compute_reference_path(problem, params)
     print_json(result.to_dict())

@@ -8,6 +8,7 @@ import redis
 
 from services.job_store import JobStore
 from services.keys import Keys
+from services.map_store import MapStore
 from services.mission_store import MissionStore
 from services.policy_store import PolicyStore
 from services.settings import ServiceSettings
@@ -32,6 +33,7 @@ class ServiceContext:
     jobs: JobStore
     policies: PolicyStore
     missions: MissionStore
+    maps: MapStore
 
     @classmethod
     def from_settings(cls, settings: ServiceSettings) -> ServiceContext:
@@ -51,6 +53,7 @@ class ServiceContext:
             ),
             policies=PolicyStore(raw, keys, retention_s=settings.policy_retention_s),
             missions=MissionStore(text, keys, retention_s=settings.mission_retention_s),
+            maps=MapStore(text, keys, retention_s=settings.map_retention_s),
         )
 
     @property

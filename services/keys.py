@@ -44,6 +44,14 @@ class Keys:
         """String: ``<body sha256> <job id>`` for an Idempotency-Key of a tenant."""
         return f"{self.prefix}idem:{tenant}:{key_hash}"
 
+    def map(self, tenant: str, map_id: str) -> str:
+        """Hash: one stored map of a tenant (its import JSON, name, creation time)."""
+        return f"{self.prefix}tenant:{tenant}:map:{map_id}"
+
+    def tenant_maps(self, tenant: str) -> str:
+        """Sorted set (all scores 0): the tenant's map ids."""
+        return f"{self.prefix}tenant:{tenant}:maps"
+
     def mission(self, mission_id: str) -> str:
         """Hash: one mission record (its JSON, version and tenant; a leg's training job)."""
         return f"{self.prefix}mission:{mission_id}"

@@ -61,14 +61,12 @@ def resolve_mission_map(ctx: ServiceContext, tenant: str, body: dict[str, Any]) 
     """The mission body with its map inline: the one place a map source is resolved.
 
     Raises:
-        InvalidOption: ``map_id`` given (maps by id are not served yet; field ``map_id``).
-        InvalidProblem: neither ``map`` nor ``map_id`` (field ``map``).
+        NotFound: ``map_id`` names no map of this tenant (field ``map_id``).
+        InvalidProblem: neither ``map`` nor ``map_id``, or both.
     """
-    out = {k: v for k, v in body.items() if k != "map_id"}
-    if body.get("map_id") is not None:
-        raise InvalidOption(
-            "maps by id are not available on this server yet; send the map inline", "map_id"
-        )
+    from services.maps import resolve_map_id
+
+    out = resolve_map_id(ctx, tenant=tenant, problem=dict(body))
     if out.get("map") is None:
         raise InvalidProblem("missing required field (or map_id)", "map")
     return out

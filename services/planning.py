@@ -90,9 +90,10 @@ def evaluate(
     if len(path) > max_path_points:
         raise InvalidPath(f"at most {max_path_points} points are accepted", "path")
     pts = []
+    frame = problem.map.frame  # the path is in the map frame, the core's in the grid frame
     for i, p in enumerate(path):
         try:
-            pts.append(parse_point(p, f"path[{i}]"))
+            pts.append(frame.to_grid(parse_point(p, f"path[{i}]")))
         except Exception as exc:
             raise InvalidPath(getattr(exc, "message", str(exc)), f"path[{i}]") from None
     with CPU_SLOT:

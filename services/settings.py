@@ -44,6 +44,11 @@ class ServiceSettings(BaseSettings):
         ge=60,
         description="Lifetime of a mission after its last change [s].",
     )
+    map_retention_s: int = Field(
+        default=30 * 24 * 3600,
+        ge=60,
+        description="Lifetime of a stored map (POST /v1/maps) after its last post [s].",
+    )
     max_obstacles: int = Field(
         default=MAX_OBSTACLES, ge=1, le=MAX_OBSTACLES, description="Most obstacles in a map."
     )

@@ -56,6 +56,7 @@ __all__ = [
     "Rectangle",
     "Robot",
     "WorldMap",
+    "map_from_dict",
     "map_to_dict",
     "parse_point",
     "problem_from_dict",
@@ -512,6 +513,15 @@ def _parse_map(value: object, max_obstacles: int) -> WorldMap:
         boundary = _parse_boundary(obj["boundary"], width, height)
     frame = _parse_frame(obj["frame"]) if obj.get("frame") is not None else Frame()
     return WorldMap(width, height, obstacles, boundary, frame)
+
+
+def map_from_dict(data: object, *, max_obstacles: int = MAX_OBSTACLES) -> WorldMap:
+    """Validate a decoded ``problem.map`` object alone (fields named ``map.…``).
+
+    Raises:
+        InvalidProblem: naming the first offending field.
+    """
+    return _parse_map(data, max_obstacles)
 
 
 def _check_disc_free(wmap: WorldMap, p: Point, radius: float, where: str, what: str) -> None:

@@ -9,7 +9,7 @@ from fastapi import APIRouter, Depends, Header, Query, Response
 from api.deps import Ctx, Dispatch, Settings, Tenant, require_json
 from api.links import with_job_links
 from api.schemas import TrainingJobIn, TrainingJobList, TrainingJobOut
-from services import jobs
+from services import jobs, maps
 
 router = APIRouter(prefix="/v1/training-jobs", tags=["training jobs"])
 
@@ -33,11 +33,13 @@ def submit(
     idempotency_key: Annotated[str | None, Header(max_length=200)] = None,
 ) -> dict[str, Any]:
     """202 and the queued job; the same ``Idempotency-Key`` and body return the same job."""
+    data = body.to_core()
+    data["problem"] = maps.resolve_map_id(ctx, tenant=tenant, problem=data["problem"])
     view, created = jobs.submit_job(
         ctx,
         dispatcher,
         tenant=tenant,
-        body=body.to_core(),
+        body=data,
         idempotency_key=idempotency_key,
         max_active=settings.max_active_jobs_per_tenant,
     )

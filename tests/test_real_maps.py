@@ -1,0 +1,201 @@
+"""Real maps end to end: import, plan in the map's frame, keep the clearance, track the guide.
+
+The clearance check does not trust our polygons: it is a distance transform of the PGM
+itself (``scipy.ndimage.distance_transform_edt`` of the blocked pixels, on a 1 cm
+supersampled grid), evaluated along the returned path.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy import ndimage
+
+from tcfpp_core.homotopy.reference import compute_reference_path
+from tcfpp_core.maps.mapio import import_map_server
+from tcfpp_core.maps.mapio.mapserver import read_pgm
+from tcfpp_core.problem import problem_from_dict
+
+REPO = Path(__file__).resolve().parent.parent
+DATA = REPO / "tests" / "data" / "maps"
+SANDBOX_YAML = (DATA / "tb3_sandbox.yaml").read_text()
+SANDBOX_PGM = (DATA / "tb3_sandbox.pgm").read_bytes()
+RES = 0.05
+ORIGIN = (-10.0, -10.0)
+SUB = 5  # supersampling of the distance transform: 1 cm
+
+RADIUS, CLEARANCE = 0.15, 0.1
+START = (-1.6, -0.55)
+# goals in the gaps of the 3 x 3 lattice of pillars (about 1.1 m apart, map frame)
+PILLAR_GOALS = [(0.55, 0.55), (-0.55, 0.55), (0.55, -0.55), (-0.55, -0.55), (0.0, 0.55)]
+
+
+def tcfpp(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "cli.main", *args],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def _distance_field() -> tuple[np.ndarray, float]:
+    """Distance [m] from each 1 cm subcell centre (row 0 at the origin) to the nearest
+    blocked (occupied or unknown) subcell centre of the sandbox PGM."""
+    pixels, _ = read_pgm(SANDBOX_PGM)
+    blocked = pixels[::-1] < 250  # 0 occupied, 205 unknown; 254 free
+    fine = np.kron(blocked, np.ones((SUB, SUB), dtype=bool))
+    h = RES / SUB
+    return ndimage.distance_transform_edt(~fine) * h, h
+
+
+DIST, H = _distance_field()
+
+
+def _min_clearance(path: list[list[float]]) -> float:
+    """Least distance-transform value along ``path`` (map frame), sampled every 5 mm."""
+    worst = math.inf
+    for (ax, ay), (bx, by) in itertools.pairwise(path):
+        n = max(2, math.ceil(math.dist((ax, ay), (bx, by)) / 0.005) + 1)
+        for t in np.linspace(0.0, 1.0, n):
+            x, y = ax + t * (bx - ax) - ORIGIN[0], ay + t * (by - ay) - ORIGIN[1]
+            j, i = int(x / H), int(y / H)
+            worst = min(worst, float(DIST[i, j]))
+    return worst
+
+
+def _problem(goal: tuple[float, float], **extra: object) -> dict[str, object]:
+    return {
+        "robot": {"radius": RADIUS, "clearance": CLEARANCE},
+        "start": {"x": START[0], "y": START[1]},
+        "goal": {"x": goal[0], "y": goal[1], **extra},
+        "cable": {"base": [-1.6, -1.6], "length": 12.0},
+    }
+
+
+@pytest.fixture(scope="module")
+def sandbox_map(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("maps") / "sandbox-map.json"
+    r = tcfpp("import-map", str(DATA / "tb3_sandbox.yaml"), "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    assert r.stdout == ""
+    return out
+
+
+def test_cli_import_then_reference_path_on_the_sandbox(sandbox_map: Path, tmp_path: Path) -> None:
+    doc = json.loads(sandbox_map.read_text())
+    assert len(doc["obstacles"]) == 9 and "boundary" in doc["map"]
+    prob = tmp_path / "p.json"
+    goal = PILLAR_GOALS[0]
+    prob.write_text(json.dumps(_problem(goal, theta=1.0)))
+    r = tcfpp("reference-path", str(prob), "--map", str(sandbox_map))
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["feasible"] is True
+    pts = out["reference_path"]
+    assert pts[0] == pytest.approx(list(START), abs=1e-9)
+    assert pts[-1] == pytest.approx(list(goal), abs=1e-9)
+    poses = out["path"]["poses"]
+    assert out["path"]["frame_id"] == "map" and len(poses) == len(pts)
+    assert poses[-1]["yaw"] == pytest.approx(1.0)  # the goal heading
+    assert out["clearance"] == {"kept": CLEARANCE, "below_margin": []}
+
+
+@pytest.mark.parametrize("goal", PILLAR_GOALS)
+def test_paths_between_pillars_keep_radius_plus_clearance_from_every_blocked_pixel(
+    sandbox_map: Path, goal: tuple[float, float]
+) -> None:
+    doc = json.loads(sandbox_map.read_text())
+    problem = problem_from_dict({**_problem(goal), "map": doc["map"]})
+    out = compute_reference_path(problem).to_dict()
+    assert out["feasible"] is True
+    assert out["clearance"]["kept"] == CLEARANCE and out["clearance"]["below_margin"] == []
+    for name in ("reference_path",):
+        d = _min_clearance(out[name])
+        # the transform's subcells are 1 cm: a point at distance D of the blocked pixels is
+        # at least D - H/sqrt(2) from the nearest blocked subcell centre
+        assert d >= RADIUS + CLEARANCE - H, (name, d)
+    guide = [[p["x"], p["y"]] for p in out["guide"]["poses"]]
+    assert _min_clearance(guide) >= RADIUS + CLEARANCE - H
+
+
+def test_a_gap_narrower_than_the_margin_keeps_what_room_there_is(sandbox_map: Path) -> None:
+    doc = json.loads(sandbox_map.read_text())
+    # a robot for which the pillar gaps leave less than the clearance
+    data = {**_problem((0.55, 0.55)), "map": doc["map"]}
+    data["robot"] = {"radius": 0.26, "clearance": 0.1}
+    out = compute_reference_path(problem_from_dict(data)).to_dict()
+    assert out["feasible"] is True
+    assert out["clearance"]["kept"] == 0.0
+    below = out["clearance"]["below_margin"]
+    assert below and all(0.0 <= b["clearance"] < 0.1 for b in below)
+    assert _min_clearance(out["reference_path"]) >= 0.26 - H  # still clear of every pixel
+
+
+def test_an_origin_with_yaw_gives_paths_in_the_map_frame() -> None:
+    yaw, ox, oy = 0.6, 3.0, -2.0
+    rotated_yaml = SANDBOX_YAML.replace(
+        "origin: [-10.000000, -10.000000, 0.000000]", f"origin: [{ox}, {oy}, {yaw}]"
+    )
+    assert rotated_yaml != SANDBOX_YAML
+    plain = import_map_server(SANDBOX_YAML, SANDBOX_PGM).map
+    turned = import_map_server(rotated_yaml, SANDBOX_PGM).map
+    c, s = math.cos(yaw), math.sin(yaw)
+
+    def to_turned(p: tuple[float, float]) -> tuple[float, float]:
+        # the same grid point: plain map frame -> grid -> turned map frame
+        gx, gy = p[0] + 10.0, p[1] + 10.0
+        return (ox + c * gx - s * gy, oy + s * gx + c * gy)
+
+    goal = PILLAR_GOALS[1]
+    base = (-1.6, -1.6)
+    a = compute_reference_path(problem_from_dict({**_problem(goal), "map": plain})).to_dict()
+    data = _problem(to_turned(goal), theta=0.3)
+    data["start"] = dict(zip("xy", to_turned(START), strict=True))
+    data["cable"] = {"base": list(to_turned(base)), "length": 12.0}
+    b = compute_reference_path(problem_from_dict({**data, "map": turned})).to_dict()
+    assert b["feasible"] is True and b["h_signature"] == a["h_signature"]
+    assert b["reference_path"][0] == pytest.approx(list(to_turned(START)), abs=1e-9)
+    assert b["reference_path"][-1] == pytest.approx(list(to_turned(goal)), abs=1e-9)
+    expected = [list(to_turned((x, y))) for x, y in a["reference_path"]]
+    assert np.allclose(b["reference_path"], expected, atol=1e-9)
+    yaws = [p["yaw"] for p in b["path"]["poses"]]
+    assert yaws[-1] == pytest.approx(0.3)
+    # the first pose faces along the first segment, in the turned frame
+    (x0, y0), (x1, y1) = b["reference_path"][:2]
+    assert yaws[0] == pytest.approx(math.atan2(y1 - y0, x1 - x0))
+
+
+def test_cli_import_then_reference_path_on_the_warehouse(tmp_path: Path) -> None:
+    out = tmp_path / "warehouse-map.json"
+    r = tcfpp("import-map", str(DATA / "warehouse.yaml"), "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(out.read_text())
+    assert len(doc["map"]["obstacles"]) >= 100
+    prob = tmp_path / "p.json"
+    start, goal = (-3.5, -8.5), (20.0, 33.0)
+    prob.write_text(
+        json.dumps(
+            {
+                "start": {"x": start[0], "y": start[1]},
+                "goal": {"x": goal[0], "y": goal[1]},
+                "cable": {"base": [-3.8, -9.0], "length": 80.0},
+            }
+        )
+    )
+    r = tcfpp("reference-path", str(prob), "--map", str(out))
+    assert r.returncode == 0, r.stderr
+    res = json.loads(r.stdout)
+    assert res["feasible"] is True and res["complete"] is True
+    assert len(res["h_signature"]) >= 20  # a word of dozens of letters
+    assert res["reference_path"][0] == pytest.approx(list(start))
+    assert res["reference_path"][-1] == pytest.approx(list(goal))
+    assert res["clearance"]["below_margin"] == []
