@@ -24,6 +24,7 @@ Cable nodes run base first, attachment point last.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -41,6 +42,7 @@ from tcfpp_core.sim.pursuit import pursuit_command
 from tcfpp_core.sim.simulator import StepFlags, TetheredSim
 
 __all__ = [
+    "HEADING_TOLERANCE",
     "MAX_TIME_LIMIT",
     "MAX_TRACE_STEPS",
     "TETHER_STALL_STEPS",
@@ -54,6 +56,9 @@ MAX_TIME_LIMIT = 3600.0
 
 MAX_TRACE_STEPS = 5000
 """Most entries a trace holds; longer runs record every ``stride``-th step."""
+
+HEADING_TOLERANCE = math.radians(1.0)
+"""The final turn in place stops within this of ``goal.theta`` [rad]."""
 
 TETHER_STALL_STEPS = 20
 """Consecutive tether-limited steps (2 s at Δt = 0.1 s) after which tracking gives up."""
@@ -126,7 +131,15 @@ def evaluate_path(
         recorder = _TraceRecorder(sim, stride=max(1, math.ceil(max_steps / MAX_TRACE_STEPS)))
     track = [_pose(sim)]
     tally, termination = _track(sim, np.asarray(pts, dtype=np.float64), max_steps, recorder, track)
+    turn_steps = 0
+    if problem.goal_heading and termination == "goal":
+        turn_steps = _turn_to(sim, problem.goal.theta, max_steps, tally, recorder, track)
     metrics = _metrics(problem, sim, tally, termination, length)
+    if problem.goal_heading:
+        err = abs(_wrap(float(sim.pose[2]) - problem.goal.theta))
+        metrics = dataclasses.replace(
+            metrics, turn_in_place_steps=turn_steps, goal_heading_error=err
+        )
     trace = recorder.finish(sim, tally.steps) if recorder is not None else None
     return Evaluation(metrics, sim.cable, trace, tuple(track))
 
@@ -210,6 +223,37 @@ def _track(
             recorder.after_step(sim, tally.steps, flags)
         if tally.stall >= TETHER_STALL_STEPS:
             return tally, "tether_limit"
+
+
+def _wrap(a: float) -> float:
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+def _turn_to(
+    sim: TetheredSim,
+    theta: float,
+    max_steps: int,
+    tally: _Tally,
+    recorder: _TraceRecorder | None,
+    track: list[tuple[float, float, float]],
+) -> int:
+    """Turn in place (``v = 0``) to heading ``theta`` [rad] at up to ``max_turn_rate``,
+    the shorter way round; returns the steps taken (also counted in ``tally``)."""
+    params = sim.params
+    pose = sim.pose
+    n = 0
+    while tally.steps < max_steps:
+        err = _wrap(theta - float(pose[2]))
+        if abs(err) <= HEADING_TOLERANCE:
+            break
+        w = max(-params.max_turn_rate, min(params.max_turn_rate, err / params.dt))
+        flags = sim.step(0.0, w)
+        track.append(_pose(sim))
+        tally.add(flags, 0.0, sim.deployed_length)
+        n += 1
+        if recorder is not None:
+            recorder.after_step(sim, tally.steps, flags)
+    return n
 
 
 def _metrics(

@@ -44,6 +44,10 @@ class Metrics:
             the goal), ``"time_limit"`` or ``"tether_limit"`` (stalled against the full
             cable length).
         final_pose: ``(x [m], y [m], θ [rad])`` at the end.
+        turn_in_place_steps: steps of the final turn in place to ``goal.theta`` (0 when the
+            goal has no heading); they are counted in ``steps`` and ``time_s`` too.
+        goal_heading_error: ``|θ_final − goal.theta|`` wrapped to ``[0, π]`` [rad], or
+            ``None`` when the goal has no heading.
     """
 
     path_length: float
@@ -62,6 +66,8 @@ class Metrics:
     reached_path_end: bool
     termination: str
     final_pose: tuple[float, float, float]
+    turn_in_place_steps: int = 0
+    goal_heading_error: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """The metrics as a JSON object (``final_pose`` as a list)."""
