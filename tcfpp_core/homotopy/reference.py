@@ -348,7 +348,8 @@ class _CableLengths:
 
 class _CableOracle:
     """Required cable lengths: exact below ``L`` (decides feasibility, complete), and,
-    for reporting only, exact above ``L`` within a small separate budget."""
+    for reporting only, exact above ``L`` within a small separate budget. The two
+    enumerations are started only when a targeted search leaves a class unanswered."""
 
     def __init__(
         self,
@@ -362,21 +363,46 @@ class _CableOracle:
     ) -> None:
         self.length = length
         self._graph, self._base, self._goal, self._budget = graph, base, goal, budget
-        self.feasibility = _CableLengths(
-            ClassEnumerator(
-                graph, base, goal, bound=length, max_expansions=budget, with_paths=False
+        self._report_bound, self._report_budget = report_bound, report_budget
+        self._feasibility: _CableLengths | None = None
+        self._report: _CableLengths | None = None
+
+    @property
+    def feasibility(self) -> _CableLengths:
+        """The lazily started enumeration of base→goal classes shorter than ``L``."""
+        if self._feasibility is None:
+            self._feasibility = _CableLengths(
+                ClassEnumerator(
+                    self._graph,
+                    self._base,
+                    self._goal,
+                    bound=self.length,
+                    max_expansions=self._budget,
+                    with_paths=False,
+                )
             )
-        )
-        self._report = _CableLengths(
-            ClassEnumerator(
-                graph,
-                base,
-                goal,
-                bound=report_bound,
-                max_expansions=report_budget,
-                with_paths=False,
+        return self._feasibility
+
+    @property
+    def report(self) -> _CableLengths:
+        """The lazily started reporting enumeration (small budget)."""
+        if self._report is None:
+            self._report = _CableLengths(
+                ClassEnumerator(
+                    self._graph,
+                    self._base,
+                    self._goal,
+                    bound=self._report_bound,
+                    max_expansions=self._report_budget,
+                    with_paths=False,
+                )
             )
-        )
+        return self._report
+
+    @property
+    def feasibility_budget_exhausted(self) -> bool:
+        """The feasibility enumeration (if started) stopped on its budget."""
+        return self._feasibility is not None and self._feasibility.budget_exhausted
 
     def look_up(self, g: HSignature, cap: float) -> tuple[float | None, bool, float | None]:
         """``(required length or None, feasible, lower bound when the length is None)``
@@ -402,10 +428,10 @@ class _CableOracle:
         req = self.feasibility.required(g, cap=self.length)
         if req is not None:
             return req, req < self.length, None
-        exact = self._report.required(g, cap=cap)
+        exact = self.report.required(g, cap=cap)
         if exact is not None:
             return exact, False, None
-        return None, False, max(self.length, self._report.lower_bound)
+        return None, False, max(self.length, self.report.lower_bound)
 
 
 def _result(
@@ -504,7 +530,7 @@ def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
     else:
         complete = not robot_it.budget_exhausted
     # A feasibility search that ran out of budget may have missed a feasible class.
-    complete = complete and not oracle.feasibility.budget_exhausted
+    complete = complete and not oracle.feasibility_budget_exhausted
     if not cands and complete:
         # Nothing within the bound: still report the shortest class, for the operator.
         first = next(ClassEnumerator(robot_graph, start, goal, max_expansions=budget), None)
@@ -523,7 +549,7 @@ def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
         req = oracle.feasibility.required(concat(h_c, cp.h_signature), cap=length)
         if req is not None and req < length:
             thin_only.append(cp.h_signature)
-    if thin.budget_exhausted or oracle.feasibility.budget_exhausted:
+    if thin.budget_exhausted or oracle.feasibility_budget_exhausted:
         return result
     if not thin_only:
         return dataclasses.replace(result, proof="exhaustive")

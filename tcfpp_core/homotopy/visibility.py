@@ -70,6 +70,8 @@ so segments lying along an obstacle edge or through collinear vertices count as 
 
 _GRAPH_CACHE_SIZE = 64
 
+_TERMINAL_CACHE_SIZE = 256
+
 Edge = tuple[int, float, HSignature, float, float]
 """An adjacency entry: neighbour, length [m], h-signature word, unit direction (dx, dy)."""
 
@@ -164,6 +166,9 @@ class VisibilityGraph:
     # prepared geometry's index lazily on its first queries, and concurrent queries on one
     # prepared geometry crash the process, so every query on ``_test_region`` holds this.
     _geos_lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+    # Terminals are pure functions of (graph, point) and immutable: re-planning from the
+    # same start, base or goal on a cached graph reuses them (bounded, cleared when full).
+    _terminals: dict[Point, Terminal | None] = field(default_factory=dict, repr=False)
 
     @property
     def n_vertices(self) -> int:
@@ -218,7 +223,20 @@ class VisibilityGraph:
         return best[1], best[2]
 
     def terminal(self, p: Point) -> Terminal | None:
-        """Join ``p`` to the graph, or ``None`` if ``p`` is not in the free space."""
+        """Join ``p`` to the graph, or ``None`` if ``p`` is not in the free space (cached
+        per point, up to :data:`_TERMINAL_CACHE_SIZE` points per graph)."""
+        key = (float(p[0]), float(p[1]))
+        try:
+            return self._terminals[key]
+        except KeyError:
+            pass
+        term = self._terminal(key)
+        if len(self._terminals) >= _TERMINAL_CACHE_SIZE:
+            self._terminals.clear()
+        self._terminals[key] = term
+        return term
+
+    def _terminal(self, p: Point) -> Terminal | None:
         loc = self.locate(p)
         if loc is None:
             return None
