@@ -75,6 +75,11 @@ __all__ = [
 METHODS = ("default", "yen")
 """Enumeration methods: the complete H-augmented search, or the paper's Algorithm 1."""
 
+_DRAW_QUAD_SEGS = 2
+"""Disc approximation of the clearance and guide drawings (an 8-gon, circumradius
+``1.08 r``): they only need to keep their margin, which a coarser outer polygon keeps with
+room to spare, on graphs about half the size."""
+
 _LATE_BUDGET_DIVISOR = 5
 """The search for a robot path beyond the bound gets this fraction of the budget."""
 
@@ -621,19 +626,22 @@ def _in_class(
     r = problem.robot.radius
     for m in margins:
         try:
-            path = shortest_path_in_class(
-                problem.map,
-                r + m,
-                problem.start.xy,
-                problem.goal.xy,
-                h,
-                bound=2.0 * length + 4.0 * (r + m) + 1.0,
-                quad_segs=params.quad_segs,
-                max_expansions=params.max_expansions,
+            graph = visibility_graph(problem.map, r + m, min(params.quad_segs, _DRAW_QUAD_SEGS))
+            found = next(
+                TargetSearch(
+                    graph,
+                    problem.start.xy,
+                    problem.goal.xy,
+                    h,
+                    bound=2.0 * length + 4.0 * (r + m) + 1.0,
+                    max_expansions=params.max_expansions,
+                ),
+                None,
             )
-        except NoPath:
+        except NoPath:  # start or goal closer than r + m to an obstacle
             continue
-        return path, m
+        if found is not None:
+            return found.path, m
     return None
 
 
@@ -655,7 +663,9 @@ def _draw(
         if drawn is not None:
             path, kept = drawn
     g = params.guide_margin
-    guide_drawn = _in_class(problem, params, h, length, [kept + g]) if g > 0 else None
+    guide_drawn = (
+        _in_class(problem, params, h, length, [kept + g, kept + g / 2.0]) if g > 0 else None
+    )
     guide = guide_drawn[0] if guide_drawn is not None else path
     r = problem.robot.radius
     field = clearance_field(problem.map)

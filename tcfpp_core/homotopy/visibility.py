@@ -34,9 +34,9 @@ from __future__ import annotations
 
 import math
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
-from functools import cached_property, lru_cache
+from functools import cache, cached_property, lru_cache
 
 import numpy as np
 import shapely
@@ -333,33 +333,111 @@ def erode_boundary(shape: BaseGeometry, radius: float, quad_segs: int) -> BaseGe
     return shape.difference(shapely.union_all(hulls))
 
 
-_PAIR_CHUNK = 262_144
-"""Vertex pairs tested per batch: memory stays ``O(n + chunk)``, not ``O(n^2)``."""
-
-
-def _candidate_pairs(
+def _tangent_pairs(
     verts: FloatArray, prevs: FloatArray, nexts: FloatArray, comps: np.ndarray
-) -> Iterator[tuple[np.ndarray, np.ndarray]]:
-    """Batches ``(i, j)``, ``i < j``, of vertex pairs of one component whose segment is
-    tangent at both ends (only those can carry a shortest path), without building the
-    ``n^2`` pair array: rows ``i`` are taken in blocks of about :data:`_PAIR_CHUNK` pairs.
-    """
+) -> tuple[np.ndarray, np.ndarray]:
+    """Every pair ``(i, j)``, ``i < j``, of vertices of one component whose segment is
+    tangent at both ends (only those can carry a shortest path; the test of
+    :func:`_tangent_at`), in one compiled pass: no ``n^2`` pair array is built, the output
+    grows with the pairs kept (typically a few per cent)."""
     n = verts.shape[0]
+    cap = max(16, 8 * n)
+    out_i = np.empty(cap, dtype=np.int64)
+    out_j = np.empty(cap, dtype=np.int64)
+    m = 0
+    for i in range(n - 1):
+        ux, uy = verts[i, 0], verts[i, 1]
+        pax, pay = prevs[i, 0] - ux, prevs[i, 1] - uy
+        nax, nay = nexts[i, 0] - ux, nexts[i, 1] - uy
+        for j in range(i + 1, n):
+            if comps[j] != comps[i]:
+                continue
+            dx, dy = verts[j, 0] - ux, verts[j, 1] - uy
+            tol = 1e-12 * (math.sqrt(dx * dx + dy * dy) + 1.0)
+            s1 = dx * pay - dy * pax
+            s2 = dx * nay - dy * nax
+            if not ((s1 >= -tol and s2 >= -tol) or (s1 <= tol and s2 <= tol)):
+                continue
+            vx, vy = verts[j, 0], verts[j, 1]
+            ex, ey = -dx, -dy
+            qax, qay = prevs[j, 0] - vx, prevs[j, 1] - vy
+            qnx, qny = nexts[j, 0] - vx, nexts[j, 1] - vy
+            t1 = ex * qay - ey * qax
+            t2 = ex * qny - ey * qnx
+            if not ((t1 >= -tol and t2 >= -tol) or (t1 <= tol and t2 <= tol)):
+                continue
+            if m == cap:
+                cap *= 2
+                grown_i = np.empty(cap, dtype=np.int64)
+                grown_j = np.empty(cap, dtype=np.int64)
+                grown_i[:m] = out_i[:m]
+                grown_j[:m] = out_j[:m]
+                out_i, out_j = grown_i, grown_j
+            out_i[m] = i
+            out_j[m] = j
+            m += 1
+    return out_i[:m], out_j[:m]
+
+
+_PROBES = (0.5, 0.25, 0.75, 0.125, 0.375, 0.625, 0.875)
+"""Fractions along a candidate segment tested as points before the segment itself."""
+
+_PAIR_BATCH = 65_536
+"""Segments tested for visibility per shapely call."""
+
+_COMPILED_PAIRS_MIN_VERTICES = 400
+"""From this many vertices on, the pair scan runs compiled (numba, cached on disk); below,
+numpy in blocks is as fast and spares the process numba's import."""
+
+
+@cache
+def _compiled_tangent_pairs() -> Callable[..., tuple[np.ndarray, np.ndarray]]:
+    from numba import njit  # only for large maps: the bundled ones never load numba here
+
+    compiled: Callable[..., tuple[np.ndarray, np.ndarray]] = njit(cache=True)(_tangent_pairs)
+    return compiled
+
+
+def _numpy_tangent_pairs(
+    verts: FloatArray, prevs: FloatArray, nexts: FloatArray, comps: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    n = verts.shape[0]
+    out_i: list[np.ndarray] = []
+    out_j: list[np.ndarray] = []
     i = 0
     while i < n - 1:
-        rows = max(1, min(n - 1 - i, _PAIR_CHUNK // n))
+        rows = max(1, min(n - 1 - i, 262_144 // n))
         a = np.arange(i, i + rows)[:, None]
         j = np.arange(n)[None, :]
         ii, jj = np.nonzero((j > a) & (comps[j] == comps[a]))
         ii = ii + i
         i += rows
-        if ii.size == 0:
-            continue
         ok = _tangent_at(verts[ii], prevs[ii], nexts[ii], verts[jj]) & _tangent_at(
             verts[jj], prevs[jj], nexts[jj], verts[ii]
         )
-        if ok.any():
-            yield ii[ok], jj[ok]
+        out_i.append(ii[ok])
+        out_j.append(jj[ok])
+    if not out_i:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    return np.concatenate(out_i), np.concatenate(out_j)
+
+
+def _candidate_pairs(
+    verts: FloatArray, prevs: FloatArray, nexts: FloatArray, comps: np.ndarray
+) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """The tangent pairs, in batches for the visibility test; memory ``O(n + pairs)``."""
+    args = (
+        np.ascontiguousarray(verts, dtype=np.float64),
+        np.ascontiguousarray(prevs, dtype=np.float64),
+        np.ascontiguousarray(nexts, dtype=np.float64),
+        np.ascontiguousarray(comps, dtype=np.int64),
+    )
+    if verts.shape[0] >= _COMPILED_PAIRS_MIN_VERTICES:
+        ii, jj = _compiled_tangent_pairs()(*args)
+    else:
+        ii, jj = _numpy_tangent_pairs(*args)
+    for k in range(0, ii.size, _PAIR_BATCH):
+        yield ii[k : k + _PAIR_BATCH], jj[k : k + _PAIR_BATCH]
 
 
 @lru_cache(maxsize=_GRAPH_CACHE_SIZE)
@@ -382,6 +460,15 @@ def _build(wmap: WorldMap, radius: float, quad_segs: int) -> VisibilityGraph:
     adjacency: list[list[Edge]] = [[] for _ in range(n)]
     if n > 1:
         for ii, jj in _candidate_pairs(verts, prevs, nexts, comps):
+            # A cheap necessary condition first: a few points along the segment lie in
+            # the region (point queries on the prepared region are far cheaper than a
+            # segment's cover test, and most long candidate segments fail them).
+            a, b = verts[ii], verts[jj]
+            keep = np.ones(ii.size, dtype=bool)
+            for t in _PROBES:
+                p = a + t * (b - a)
+                keep &= shapely.intersects_xy(test_region, p[:, 0], p[:, 1])
+            ii, jj = ii[keep], jj[keep]
             lines = shapely.linestrings(np.stack((verts[ii], verts[jj]), axis=1))
             vis = np.asarray(shapely.covers(test_region, lines), dtype=bool)
             ii, jj = ii[vis], jj[vis]

@@ -2,7 +2,7 @@
 
 A 30 m x 50 m map_server map at 0.05 m (600 x 1000 cells, trinary PGM): an outer wall
 0.25 m thick with unknown space beyond a bevelled corner, three columns of fifteen
-shelving rows (6.5 m x 0.8 m, 2.2 m cross aisles, 3.5 m main aisles), square pillars
+shelving rows (6-6.5 m x 0.8 m, 2.2 m cross aisles, 3.5 m main aisles), square pillars
 (0.4 m) in the main aisles, single-cell posts between them, and a few round columns and
 an L-shaped dock (non-rectangular blobs): 100+ obstacles. Deterministic:
 ``python -m tools.mapgen.warehouse`` rewrites the files, ``--check`` compares them with
@@ -66,12 +66,12 @@ def warehouse_pixels() -> npt.NDArray[np.uint8]:
     occ[(d >= 6.0) & (d < 6.0 + 0.35)] = True
     unknown[d >= 6.0 + 0.35] = True
     # shelving: three columns of 15 rows
-    for x0 in (1.5, 11.5, 21.5):
+    for x0, x1 in ((2.0, 8.0), (11.5, 18.0), (21.5, 28.0)):
         for k in range(15):
             y0 = 3.0 + 3.0 * k
             if x0 == 21.5 and y0 > 40.0:
                 continue  # the bevelled corner
-            rect(x0, y0, x0 + 6.5, y0 + 0.8)
+            rect(x0, y0, x1, y0 + 0.8)
     # pillars in the main aisles, and between them posts of one cell (a sign, a bollard):
     # every gap is either closed or at least 1.7 m wide
     for k in range(15):
