@@ -13,7 +13,7 @@ from api.deps import Ctx, Dispatch, Settings, Tenant, require_json
 from api.links import with_job_links
 from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
 from api.schemas import TrainingJobIn, TrainingJobList, TrainingJobOut
-from services import jobs, pictures
+from services import jobs, maps, pictures
 from services.job_events import JobEvent, async_redis, job_events
 from services.keys import Keys
 
@@ -48,11 +48,13 @@ def submit(
     ] = None,
 ) -> dict[str, Any]:
     """202 and the queued job; the same ``Idempotency-Key`` and body return the same job."""
+    data = body.to_core()
+    data["problem"] = maps.resolve_map_id(ctx, tenant=tenant, problem=data["problem"])
     view, created = jobs.submit_job(
         ctx,
         dispatcher,
         tenant=tenant,
-        body=body.to_core(),
+        body=data,
         idempotency_key=idempotency_key,
         max_active=settings.max_active_jobs_per_tenant,
     )
