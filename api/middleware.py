@@ -86,22 +86,27 @@ class BodyLimitMiddleware:
     parsed once here with orjson, which refuses what Python's ``json`` would turn into a
     500 or a generic 400 deep inside the framework: invalid UTF-8, nesting deeper than
     1,024 levels (``json`` recurses until ``RecursionError``), integers too large for a
-    double (``json`` parses 4,300 digits, then ``ValueError``).
+    double (``json`` parses 4,300 digits, then ``ValueError``). ``per_path`` gives
+    other limits for exact paths (``POST /v1/maps`` takes map images).
     """
 
-    def __init__(self, app: ASGIApp, max_bytes: int) -> None:
+    def __init__(
+        self, app: ASGIApp, max_bytes: int, per_path: dict[str, int] | None = None
+    ) -> None:
         self.app = app
-        self.max_bytes = max_bytes
+        self.default_max_bytes = max_bytes
+        self.per_path = dict(per_path or {})
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
-        detail = f"the request body is larger than {self.max_bytes} bytes"
+        max_bytes = self.per_path.get(scope.get("path", ""), self.default_max_bytes)
+        detail = f"the request body is larger than {max_bytes} bytes"
         for name, value in scope.get("headers", []):
             if name == b"content-length":
                 try:
-                    too_big = int(value) > self.max_bytes
+                    too_big = int(value) > max_bytes
                 except ValueError:
                     too_big = False
                 if too_big:
@@ -116,7 +121,7 @@ class BodyLimitMiddleware:
                 break
             chunk = msg.get("body", b"")
             size += len(chunk)
-            if size > self.max_bytes:
+            if size > max_bytes:
                 await _send_problem(send, scope["path"], 413, "Body too large", detail)
                 return
             chunks.append(chunk)

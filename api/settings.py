@@ -107,6 +107,11 @@ class ApiSettings(ServiceSettings):
     rate_burst: int = Field(
         default=2000, ge=1, description="Token-bucket depth of the per-tenant rate limit."
     )
+    max_map_bytes: int = Field(
+        default=64 * 1_048_576,
+        ge=1024,
+        description="Largest body of POST /v1/maps (a map image or grid) [bytes].",
+    )
     max_body_bytes: int = Field(
         default=1_048_576, ge=1024, description="Largest request body accepted [bytes]."
     )
@@ -123,6 +128,11 @@ class ApiSettings(ServiceSettings):
     readiness_timeout_s: float = Field(
         default=1.0, gt=0, description="How long /readyz waits for a worker's ping [s]."
     )
+    cors_allowed_origins: Annotated[list[str], NoDecode] = Field(
+        default_factory=list,
+        description="Comma-separated origins (https://console.example.org) whose browser "
+        "pages may call the API (CORS). Empty: CORS off, only same-origin pages.",
+    )
     host: str = Field(default="127.0.0.1", description="Address the API listens on.")
     port: int = Field(default=8000, ge=0, le=65535, description="Port the API listens on.")
     api_workers: int = Field(default=1, ge=1, description="uvicorn worker processes.")
@@ -138,7 +148,7 @@ class ApiSettings(ServiceSettings):
         "(default ~/.local/share/tcfpp).",
     )
 
-    @field_validator("api_keys", mode="before")
+    @field_validator("api_keys", "cors_allowed_origins", mode="before")
     @classmethod
     def _split(cls, value: object) -> object:
         if isinstance(value, str):

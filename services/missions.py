@@ -61,14 +61,12 @@ def resolve_mission_map(ctx: ServiceContext, tenant: str, body: dict[str, Any]) 
     """The mission body with its map inline: the one place a map source is resolved.
 
     Raises:
-        InvalidOption: ``map_id`` given (maps by id are not served yet; field ``map_id``).
-        InvalidProblem: neither ``map`` nor ``map_id`` (field ``map``).
+        NotFound: ``map_id`` names no map of this tenant (field ``map_id``).
+        InvalidProblem: neither ``map`` nor ``map_id``, or both.
     """
-    out = {k: v for k, v in body.items() if k != "map_id"}
-    if body.get("map_id") is not None:
-        raise InvalidOption(
-            "maps by id are not available on this server yet; send the map inline", "map_id"
-        )
+    from services.maps import resolve_map_id
+
+    out = resolve_map_id(ctx, tenant=tenant, problem=dict(body))
     if out.get("map") is None:
         raise InvalidProblem("missing required field (or map_id)", "map")
     return out
@@ -125,13 +123,13 @@ def get_mission(ctx: ServiceContext, *, tenant: str, mission_id: str) -> dict[st
     return mission_view(ctx.missions.get(mission_id, tenant))
 
 
-def mission_png(ctx: ServiceContext, *, tenant: str, mission_id: str) -> bytes:
-    """``GET /v1/missions/{id}?format=png``: the picture of the whole mission."""
+def mission_png(ctx: ServiceContext, *, tenant: str, mission_id: str, fmt: str = "png") -> bytes:
+    """``GET /v1/missions/{id}?format=png|svg``: the picture of the whole mission."""
     from tcfpp_core.viz.mission import render_mission_png
 
     mission = mission_from_dict(ctx.missions.get(mission_id, tenant).doc)
     with CPU_SLOT:
-        return render_mission_png(mission)
+        return render_mission_png(mission, fmt=fmt)
 
 
 def _update(

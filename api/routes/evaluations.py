@@ -8,10 +8,11 @@ from typing import Literal
 from fastapi import APIRouter, Depends, Request, Response
 
 from api.compute import run_bytes, run_json
-from api.deps import Settings, Tenant, require_json
+from api.deps import Ctx, Settings, Tenant, require_json
 from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
+from api.responses import EvaluationOut
 from api.schemas import EvaluationIn
-from services import limits, pictures, planning
+from services import limits, maps, pictures, planning
 
 router = APIRouter(prefix="/v1/evaluations", tags=["evaluations"])
 
@@ -19,25 +20,24 @@ router = APIRouter(prefix="/v1/evaluations", tags=["evaluations"])
 @router.post(
     "",
     dependencies=[Depends(require_json)],
+    response_model=EvaluationOut,
+    response_model_exclude_unset=True,
+    operation_id="evaluate_path",
     summary="Evaluate a path",
-    responses={
-        200: {"content": IMAGE_CONTENT},
-        422: {"description": "invalid input, a limit exceeded, or too complex"},
-        429: {"description": "rate limit, or the caller's share of the heavy lane"},
-        503: {"description": "the heavy lane is full (Retry-After)"},
-    },
+    responses={200: {"content": IMAGE_CONTENT}},
 )
 async def create_evaluation(
     body: EvaluationIn,
     request: Request,
     settings: Settings,
     tenant: Tenant,
+    ctx: Ctx,
     format: Literal["json", "png", "svg"] | None = FormatQuery,
 ) -> Response:
-    """Pure-pursuit tracking of ``path``: length, contacts per minute, goal reached, ...;
-    or its picture: the path, the tracked path with its contacts, robot + cable snapshots
-    (``Accept: image/png``, ``image/svg+xml`` or ``?format=png|svg``)."""
-    data = body.problem.to_core()
+    """Pure-pursuit tracking of ``path`` (map frame): length, contacts per minute, goal
+    reached, ...; or its picture: the path, the tracked path with its contacts, robot +
+    cable snapshots (``Accept: image/png``, ``image/svg+xml`` or ``?format=png|svg``)."""
+    data = maps.resolve_map_id(ctx, tenant=tenant, problem=body.problem.to_core())
     limits.check_problem(data, settings.planning_limits(), where="problem")
     path = [list(p) for p in body.path]
     # The simulator's cost does not follow the problem's size: always the heavy lane.

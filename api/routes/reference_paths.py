@@ -8,10 +8,11 @@ from typing import Literal
 from fastapi import APIRouter, Depends, Query, Request, Response
 
 from api.compute import run_bytes, run_json
-from api.deps import Settings, Tenant, require_json
+from api.deps import Ctx, Settings, Tenant, require_json
 from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
+from api.responses import ReferencePathOut
 from api.schemas import ProblemIn
-from services import limits, pictures, planning
+from services import limits, maps, pictures, planning
 from services.compute import Lane
 from tcfpp_core.exceptions import InvalidOption
 
@@ -23,29 +24,30 @@ router = APIRouter(prefix="/v1/reference-paths", tags=["reference paths"])
 @router.post(
     "",
     dependencies=[Depends(require_json)],
+    response_model=ReferencePathOut,
+    response_model_exclude_unset=True,
+    operation_id="plan_reference_path",
     summary="Plan a reference path",
-    responses={
-        200: {"content": IMAGE_CONTENT},
-        422: {"description": "invalid input, a limit exceeded, or too complex to plan"},
-        429: {"description": "rate limit"},
-        503: {"description": "the planning lanes are full (Retry-After)"},
-    },
+    responses={200: {"content": IMAGE_CONTENT}},
 )
 async def create_reference_path(
     problem: ProblemIn,
     request: Request,
     settings: Settings,
     tenant: Tenant,
+    ctx: Ctx,
     method: Literal["default", "yen"] = Query("default", description="enumeration method"),
     k: int = Query(120, ge=1, le=500, description="Yen's k (method=yen only)"),
     format: Literal["json", "png", "svg"] | None = FormatQuery,
 ) -> Response:
-    """Whether the goal is reachable with this cable and, if so, the reference path; or
-    its picture (``Accept: image/png``, ``image/svg+xml`` or ``?format=png|svg``)."""
+    """Whether the goal is reachable with this cable and, if so, the reference path (and
+    its guide), in the map's frame; or its picture (``Accept: image/png``,
+    ``image/svg+xml`` or ``?format=png|svg``). ``map_id`` names a map stored with
+    ``POST /v1/maps``."""
     if method == "yen" and not settings.allow_yen:
         raise InvalidOption("method=yen is disabled on this server (TCFPP_ALLOW_YEN)", "method")
     lim = settings.planning_limits()
-    data = problem.to_core()
+    data = maps.resolve_map_id(ctx, tenant=tenant, problem=problem.to_core())
     limits.check_problem(data, lim)
     limits.check_candidates(k, lim)
     fmt = wanted_picture(request, format)

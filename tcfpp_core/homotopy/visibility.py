@@ -37,7 +37,9 @@ from __future__ import annotations
 import contextlib
 import math
 import threading
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
+from functools import cache, cached_property
 
 import cachetools
 import numpy as np
@@ -84,11 +86,12 @@ GRAPH_CACHE_BYTES = 256 * 1024 * 1024
 their words, free-space coordinates); the least recently used graph goes first, and a
 graph larger than the whole cache is built but not kept."""
 
-_TERMINAL_CACHE_SIZE = 64
-"""Query points whose terminals a graph keeps (then it starts afresh)."""
 
 _EDGE_BYTES = 232
 """Estimated bytes [B] of one adjacency entry beyond its word (tuple, floats, int)."""
+
+_TERMINAL_CACHE_SIZE = 256
+"""Query points whose terminals a graph keeps (then it starts afresh)."""
 
 Edge = tuple[int, float, HSignature, float, float]
 """An adjacency entry: neighbour, length [m], h-signature word, unit direction (dx, dy)."""
@@ -184,14 +187,26 @@ class VisibilityGraph:
     # prepared geometry's index lazily on its first queries, and concurrent queries on one
     # prepared geometry crash the process, so every query on ``_test_region`` holds this.
     _geos_lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
-    # Terminals of recent query points: one reference path joins start, goal and base to
-    # each graph several times (one per enumeration), and the console repeats queries.
+    # Terminals are pure functions of (graph, point) and immutable: re-planning from the
+    # same start, base or goal on a cached graph reuses them (bounded, cleared when full).
     _terminals: dict[Point, Terminal | None] = field(default_factory=dict, repr=False)
 
     @property
     def n_vertices(self) -> int:
         """Number of graph vertices."""
         return int(self.vertices.shape[0])
+
+    @cached_property
+    def edge_arrays(self) -> tuple[np.ndarray, np.ndarray, FloatArray]:
+        """The directed edges as arrays ``(from, to, length [m])`` (for scipy's graphs)."""
+        rows = [u for u, adj in enumerate(self.adjacency) for _ in adj]
+        cols = [e[0] for adj in self.adjacency for e in adj]
+        vals = [e[1] for adj in self.adjacency for e in adj]
+        return (
+            np.asarray(rows, dtype=np.int64),
+            np.asarray(cols, dtype=np.int64),
+            np.asarray(vals, dtype=np.float64),
+        )
 
     @property
     def n_edges(self) -> int:
@@ -229,7 +244,8 @@ class VisibilityGraph:
         return best[1], best[2]
 
     def terminal(self, p: Point) -> Terminal | None:
-        """Join ``p`` to the graph, or ``None`` if ``p`` is not in the free space."""
+        """Join ``p`` to the graph, or ``None`` if ``p`` is not in the free space (cached
+        per point, up to :data:`_TERMINAL_CACHE_SIZE` points per graph)."""
         key = (float(p[0]), float(p[1]))
         try:
             return self._terminals[key]
@@ -354,6 +370,113 @@ _graph_cache: cachetools.LRUCache[tuple[object, ...], VisibilityGraph] = cacheto
 _graph_cache_lock = threading.Lock()
 
 
+def _tangent_pairs(
+    verts: FloatArray, prevs: FloatArray, nexts: FloatArray, comps: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Every pair ``(i, j)``, ``i < j``, of vertices of one component whose segment is
+    tangent at both ends (only those can carry a shortest path; the test of
+    :func:`_tangent_at`), in one compiled pass: no ``n^2`` pair array is built, the output
+    grows with the pairs kept (typically a few per cent)."""
+    n = verts.shape[0]
+    cap = max(16, 8 * n)
+    out_i = np.empty(cap, dtype=np.int64)
+    out_j = np.empty(cap, dtype=np.int64)
+    m = 0
+    for i in range(n - 1):
+        ux, uy = verts[i, 0], verts[i, 1]
+        pax, pay = prevs[i, 0] - ux, prevs[i, 1] - uy
+        nax, nay = nexts[i, 0] - ux, nexts[i, 1] - uy
+        for j in range(i + 1, n):
+            if comps[j] != comps[i]:
+                continue
+            dx, dy = verts[j, 0] - ux, verts[j, 1] - uy
+            tol = 1e-12 * (math.sqrt(dx * dx + dy * dy) + 1.0)
+            s1 = dx * pay - dy * pax
+            s2 = dx * nay - dy * nax
+            if not ((s1 >= -tol and s2 >= -tol) or (s1 <= tol and s2 <= tol)):
+                continue
+            vx, vy = verts[j, 0], verts[j, 1]
+            ex, ey = -dx, -dy
+            qax, qay = prevs[j, 0] - vx, prevs[j, 1] - vy
+            qnx, qny = nexts[j, 0] - vx, nexts[j, 1] - vy
+            t1 = ex * qay - ey * qax
+            t2 = ex * qny - ey * qnx
+            if not ((t1 >= -tol and t2 >= -tol) or (t1 <= tol and t2 <= tol)):
+                continue
+            if m == cap:
+                cap *= 2
+                grown_i = np.empty(cap, dtype=np.int64)
+                grown_j = np.empty(cap, dtype=np.int64)
+                grown_i[:m] = out_i[:m]
+                grown_j[:m] = out_j[:m]
+                out_i, out_j = grown_i, grown_j
+            out_i[m] = i
+            out_j[m] = j
+            m += 1
+    return out_i[:m], out_j[:m]
+
+
+_PROBES = (0.5, 0.25, 0.75, 0.125, 0.375, 0.625, 0.875)
+"""Fractions along a candidate segment tested as points before the segment itself."""
+
+_PAIR_BATCH = 65_536
+"""Segments tested for visibility per shapely call."""
+
+_COMPILED_PAIRS_MIN_VERTICES = 400
+"""From this many vertices on, the pair scan runs compiled (numba, cached on disk); below,
+numpy in blocks is as fast and spares the process numba's import."""
+
+
+@cache
+def _compiled_tangent_pairs() -> Callable[..., tuple[np.ndarray, np.ndarray]]:
+    from numba import njit  # only for large maps: the bundled ones never load numba here
+
+    compiled: Callable[..., tuple[np.ndarray, np.ndarray]] = njit(cache=True)(_tangent_pairs)
+    return compiled
+
+
+def _numpy_tangent_pairs(
+    verts: FloatArray, prevs: FloatArray, nexts: FloatArray, comps: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    n = verts.shape[0]
+    out_i: list[np.ndarray] = []
+    out_j: list[np.ndarray] = []
+    i = 0
+    while i < n - 1:
+        rows = max(1, min(n - 1 - i, 262_144 // n))
+        a = np.arange(i, i + rows)[:, None]
+        j = np.arange(n)[None, :]
+        ii, jj = np.nonzero((j > a) & (comps[j] == comps[a]))
+        ii = ii + i
+        i += rows
+        ok = _tangent_at(verts[ii], prevs[ii], nexts[ii], verts[jj]) & _tangent_at(
+            verts[jj], prevs[jj], nexts[jj], verts[ii]
+        )
+        out_i.append(ii[ok])
+        out_j.append(jj[ok])
+    if not out_i:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    return np.concatenate(out_i), np.concatenate(out_j)
+
+
+def _candidate_pairs(
+    verts: FloatArray, prevs: FloatArray, nexts: FloatArray, comps: np.ndarray
+) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """The tangent pairs, in batches for the visibility test; memory ``O(n + pairs)``."""
+    args = (
+        np.ascontiguousarray(verts, dtype=np.float64),
+        np.ascontiguousarray(prevs, dtype=np.float64),
+        np.ascontiguousarray(nexts, dtype=np.float64),
+        np.ascontiguousarray(comps, dtype=np.int64),
+    )
+    if verts.shape[0] >= _COMPILED_PAIRS_MIN_VERTICES:
+        ii, jj = _compiled_tangent_pairs()(*args)
+    else:
+        ii, jj = _numpy_tangent_pairs(*args)
+    for k in range(0, ii.size, _PAIR_BATCH):
+        yield ii[k : k + _PAIR_BATCH], jj[k : k + _PAIR_BATCH]
+
+
 def _build(wmap: WorldMap, radius: float, quad_segs: int) -> VisibilityGraph:
     r = radius
     box: BaseGeometry = shapely.box(r, r, wmap.width - r, wmap.height - r)
@@ -372,24 +495,27 @@ def _build(wmap: WorldMap, radius: float, quad_segs: int) -> VisibilityGraph:
     n = verts.shape[0]
     adjacency: list[list[Edge]] = [[] for _ in range(n)]
     if n > 1:
-        ii, jj = np.triu_indices(n, k=1)
-        same = comps[ii] == comps[jj]
-        ii, jj = ii[same], jj[same]
-        ok = _tangent_at(verts[ii], prevs[ii], nexts[ii], verts[jj]) & _tangent_at(
-            verts[jj], prevs[jj], nexts[jj], verts[ii]
-        )
-        ii, jj = ii[ok], jj[ok]
-        lines = shapely.linestrings(np.stack((verts[ii], verts[jj]), axis=1))
-        vis = np.asarray(shapely.covers(test_region, lines), dtype=bool)
-        ii, jj = ii[vis], jj[vis]
-        lengths = np.hypot(*(verts[jj] - verts[ii]).T)
-        words = segment_words(verts[ii], verts[jj], wmap.anchors)
-        unit = (verts[jj] - verts[ii]) / np.maximum(lengths, 1e-300)[:, None]
-        for i, j, ln, w, (dx, dy) in zip(
-            ii.tolist(), jj.tolist(), lengths.tolist(), words, unit.tolist(), strict=True
-        ):
-            adjacency[i].append((j, ln, w, dx, dy))
-            adjacency[j].append((i, ln, tuple(-x for x in reversed(w)), -dx, -dy))
+        for ii, jj in _candidate_pairs(verts, prevs, nexts, comps):
+            # A cheap necessary condition first: a few points along the segment lie in
+            # the region (point queries on the prepared region are far cheaper than a
+            # segment's cover test, and most long candidate segments fail them).
+            a, b = verts[ii], verts[jj]
+            keep = np.ones(ii.size, dtype=bool)
+            for t in _PROBES:
+                p = a + t * (b - a)
+                keep &= shapely.intersects_xy(test_region, p[:, 0], p[:, 1])
+            ii, jj = ii[keep], jj[keep]
+            lines = shapely.linestrings(np.stack((verts[ii], verts[jj]), axis=1))
+            vis = np.asarray(shapely.covers(test_region, lines), dtype=bool)
+            ii, jj = ii[vis], jj[vis]
+            lengths = np.hypot(*(verts[jj] - verts[ii]).T)
+            words = segment_words(verts[ii], verts[jj], wmap.anchors)
+            unit = (verts[jj] - verts[ii]) / np.maximum(lengths, 1e-300)[:, None]
+            for i, j, ln, w, (dx, dy) in zip(
+                ii.tolist(), jj.tolist(), lengths.tolist(), words, unit.tolist(), strict=True
+            ):
+                adjacency[i].append((j, ln, w, dx, dy))
+                adjacency[j].append((i, ln, tuple(-x for x in reversed(w)), -dx, -dy))
     da = prevs - verts
     dc = nexts - verts
     wedge_arr = (
