@@ -94,8 +94,12 @@ def test_requested_candidates_over_the_limit(client: TestClient) -> None:
 
 
 def test_a_search_past_its_memory_budget_is_422_too_complex() -> None:
-    with _app(max_search_bytes=1 << 20) as c:
-        r = c.post("/v1/reference-paths", json=wound_cable(3, 32, squares=40))
+    # a cable just too short: every class up to the bound is enumerated, and there are
+    # very many of them between 80 squares
+    problem = many_squares(80)
+    problem["cable"]["length"] = 70.0
+    with _app(max_search_bytes=1 << 20, plan_deadline_s=60.0) as c:
+        r = c.post("/v1/reference-paths", json=problem)
     _limit(r, "max_search_bytes", "body", slug="too-complex")
 
 
