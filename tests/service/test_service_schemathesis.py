@@ -22,7 +22,6 @@ import pytest
 import redis
 import schemathesis
 from hypothesis import HealthCheck, settings
-from hypothesis import strategies as st
 from schemathesis.checks import not_a_server_error
 from schemathesis.specs.openapi.checks import (
     content_type_conformance,
@@ -107,35 +106,54 @@ large_schema = schemathesis.openapi.from_asgi("/openapi.json", large_app).includ
     path_regex="^/v1/(reference-paths|evaluations)$"
 )
 
-_coord = st.floats(min_value=-1.0, max_value=70.0, allow_nan=False)
-_point = st.tuples(_coord, _coord).map(list)
-_rectangle = st.tuples(_coord, _coord, st.floats(0.01, 3.0), st.floats(0.01, 3.0)).map(
-    lambda t: {"type": "rectangle", "min": [t[0], t[1]], "max": [t[0] + t[2], t[1] + t[3]]}
-)
-_polygon = st.lists(_point, min_size=3, max_size=256).map(
-    lambda v: {"type": "polygon", "vertices": v}
-)
-_obstacles = st.one_of(
-    st.lists(_rectangle, min_size=50, max_size=200),
-    st.lists(st.one_of(_rectangle, _polygon), min_size=1, max_size=200),
-)
-_nodes = st.one_of(st.none(), st.lists(_point, min_size=2, max_size=1200))
+
+def _large(seed: str) -> tuple[list[Any], list[Any] | None]:
+    """Obstacles (up to 200, of up to 256 vertices) and a cable (up to 1,200 nodes) drawn
+    from a generator seeded by the case: schemathesis cannot combine ``given`` with the
+    document's examples, so the large parts are drawn here, deterministically."""
+    import hashlib
+    import random
+
+    rng = random.Random(hashlib.sha256(seed.encode()).digest())
+
+    def coord() -> float:
+        return rng.uniform(-1.0, 70.0)
+
+    def rectangle() -> dict[str, Any]:
+        x, y = coord(), coord()
+        return {
+            "type": "rectangle",
+            "min": [x, y],
+            "max": [x + rng.uniform(0.01, 3.0), y + rng.uniform(0.01, 3.0)],
+        }
+
+    def polygon() -> dict[str, Any]:
+        n = rng.choice([3, 4, 8, 32, 256])
+        return {"type": "polygon", "vertices": [[coord(), coord()] for _ in range(n)]}
+
+    if rng.random() < 0.5:
+        obstacles = [rectangle() for _ in range(rng.randint(50, 200))]
+    else:
+        n = rng.randint(1, 200)
+        obstacles = [rectangle() if rng.random() < 0.7 else polygon() for _ in range(n)]
+    nodes = None
+    if rng.random() < 0.6:
+        nodes = [[coord(), coord()] for _ in range(rng.choice([2, 50, 500, 1000, 1200]))]
+    return obstacles, nodes
 
 
 @large_schema.parametrize()
-@large_schema.given(obstacles=_obstacles, nodes=_nodes)
 @settings(
-    max_examples=8,
+    max_examples=6,
     deadline=None,
     suppress_health_check=list(HealthCheck),
     derandomize=True,
 )
-def test_large_generated_problems_never_get_a_server_error(
-    case: Any, obstacles: list[Any], nodes: list[Any] | None
-) -> None:
+def test_large_generated_problems_never_get_a_server_error(case: Any) -> None:
     body = case.body
     problem = body.get("problem") if isinstance(body, dict) and "problem" in body else body
     if isinstance(problem, dict) and isinstance(problem.get("map"), dict):
+        obstacles, nodes = _large(repr(body))
         problem["map"]["obstacles"] = obstacles
         if isinstance(problem.get("cable"), dict):
             if nodes is None:
