@@ -170,13 +170,16 @@ BAD_TRAINING = [
 
 @pytest.mark.parametrize(("training", "field"), BAD_TRAINING, ids=[f for _, f in BAD_TRAINING])
 def test_bad_training_options(client: TestClient, training: dict, field: str) -> None:
-    body = {"problem": PROBLEM, "training": {"total_timesteps": 1000, **training}}
+    body = {
+        "problem": PROBLEM,
+        "training": {"total_timesteps": 1000, "learning_starts": 100, **training},
+    }
     _check(client.post("/v1/training-jobs", json=body), 422, field)
 
 
 def test_infeasible_goal_is_refused_at_submission(client: TestClient) -> None:
     short = _with("cable.length", 2.0)  # the goal is 4.8 m from the base
-    body = {"problem": short, "training": {"total_timesteps": 1000}}
+    body = {"problem": short, "training": {"total_timesteps": 1000, "learning_starts": 100}}
     r = client.post("/v1/training-jobs", json=body)
     _check(r, 422, "problem.goal")
     assert r.json()["type"].endswith("infeasible-goal")

@@ -137,7 +137,7 @@ def test_a_job_the_broker_refused_fails_and_frees_its_idempotency_key(ctx: Any) 
         def enqueue(self, job_id: str, **_: Any) -> None:
             self.sent.append(job_id)
 
-    body = {"problem": TINY_PROBLEM, "training": tiny_training(100)}
+    body = {"problem": TINY_PROBLEM, "training": tiny_training(300)}
     tenant = f"t_{uuid.uuid4().hex[:8]}"
     with pytest.raises(Unavailable):
         submit_job(ctx, Refusing(), tenant=tenant, body=body, idempotency_key="k", max_active=5)
