@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterator
+from collections.abc import AsyncIterator, Iterator
+from contextlib import asynccontextmanager
 
 from fastapi import Depends, FastAPI
 from prometheus_client import CollectorRegistry, Counter, Histogram
@@ -14,6 +15,8 @@ from api.deps import get_tenant
 from api.errors import install_error_handlers
 from api.middleware import BodyLimitMiddleware, MetricsMiddleware
 from api.routes import (
+    console,
+    docs,
     evaluations,
     health,
     maps,
@@ -23,6 +26,7 @@ from api.routes import (
     training_jobs,
 )
 from api.settings import ApiSettings
+from services.compute import ComputePool, RateLimiter
 from services.context import ServiceContext
 from services.dispatch import Dispatcher
 from worker.celery_app import CeleryDispatcher, make_celery
@@ -58,23 +62,59 @@ class _JobsCollector(Collector):
         yield depth
 
 
+class _ComputeCollector(Collector):
+    """Planning tasks running or queued per lane, read at scrape time."""
+
+    def __init__(self, compute: ComputePool) -> None:
+        self.compute = compute
+
+    def collect(self) -> Iterator[GaugeMetricFamily]:
+        g = GaugeMetricFamily(
+            "tcfpp_compute_in_flight", "Planning tasks running or queued, by lane", labels=["lane"]
+        )
+        for lane in ("light", "heavy"):
+            g.add_metric([lane], self.compute.in_flight(lane))
+        yield g
+
+
 def create_app(settings: ApiSettings | None = None) -> FastAPI:
     """Build the API for ``settings`` (default: from the ``TCFPP_*`` environment)."""
     settings = settings or ApiSettings()
+    exposure = settings.exposure_problem()
+    if exposure is not None:
+        raise RuntimeError(exposure)
     ctx = ServiceContext.from_settings(settings)
     # The one place the API names the Celery implementation; everything else sees the
     # Dispatcher protocol (app.state.dispatcher, the Dispatch dependency).
     dispatcher: Dispatcher = CeleryDispatcher(make_celery(settings), ctx.redis)
+    light, heavy = settings.lanes()
+    compute = ComputePool(
+        light=light,
+        heavy=heavy,
+        task_timeout_s=settings.task_timeout_s,
+        max_heavy_per_tenant=settings.max_heavy_per_tenant,
+    )
+
+    @asynccontextmanager
+    async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
+        yield
+        compute.close()
+
     app = FastAPI(
+        lifespan=lifespan,
         title="TCFPP planning service",
         version="1.0.0",
         description="Tangle- and contact-free path planning for tethered mobile robots: "
         "reference paths, path evaluation, DQN training jobs, trained policies and missions.",
+        docs_url=None,
+        redoc_url=None,
     )
     app.state.settings = settings
     app.state.ctx = ctx
     app.state.dispatcher = dispatcher
     app.state.key_digests = settings.key_digests()
+    app.state.compute = compute
+    app.state.rate_limiter = RateLimiter(settings.rate_limit_per_s, settings.rate_burst)
     registry = CollectorRegistry()
     requests = Counter(
         "tcfpp_http_requests",
@@ -90,6 +130,7 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
         registry=registry,
     )
     registry.register(_JobsCollector(ctx, dispatcher))
+    registry.register(_ComputeCollector(compute))
     app.state.registry = registry
 
     install_error_handlers(app)
@@ -97,6 +138,9 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
     for module in (maps, reference_paths, evaluations, training_jobs, policies, missions):
         app.include_router(module.router, dependencies=auth)
     app.include_router(health.router)
+    app.include_router(console.router)
+    app.mount("/console", console.static_files(), name="console")
+    docs.install_docs(app)
     # Outermost first: metrics see every answer, including a 413 from the body limit.
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
     app.add_middleware(MetricsMiddleware, requests=requests, latency=latency)
