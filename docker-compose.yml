@@ -73,7 +73,8 @@ services:
         condition: service_healthy
       api:
         condition: service_started
-    # Warm shutdown lets a running job finish; past this its message is redelivered.
+    # Warm shutdown hands a running job back at once (queued again, not counted as a
+    # redelivery; the next worker resumes it from its checkpoint).
     stop_grace_period: 60s
     restart: unless-stopped
 
