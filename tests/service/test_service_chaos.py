@@ -34,6 +34,8 @@ pytestmark = pytest.mark.service
 CHAOS_TIMINGS = {**TEST_TIMINGS, "TCFPP_CHECKPOINT_INTERVAL_S": "1"}
 PROBE_LIMIT_S = 4.0
 """Longest any probe may take: the Redis timeout is 2.5 s, then a 503."""
+API_PEAK_RSS_BYTES = 1024 * 1024 * 1024
+"""Peak resident memory allowed to the API process through the chaos (VmHWM)."""
 
 
 def _free_port() -> int:
@@ -226,6 +228,18 @@ def _policy_ok(c: httpx.Client, result: dict[str, Any]) -> None:
     assert hashlib.sha256(dl.content).hexdigest() == result["policy_sha256"]
 
 
+def _still_serving(serve: Serve, c: httpx.Client) -> None:
+    """``dots-1`` is still planned, and the API process never grew past its bound."""
+    problem = c.get("/v1/maps/dots-1")
+    assert problem.status_code == 200, problem.text
+    r = c.post("/v1/reference-paths", json=problem.json())
+    assert r.status_code == 200 and r.json()["feasible"] is True, r.text
+    api = serve.child("uvicorn")
+    status = Path(f"/proc/{api}/status").read_text()
+    peak_kb = int(re.search(r"VmHWM:\s+(\d+) kB", status).group(1))  # type: ignore[union-attr]
+    assert peak_kb * 1024 < API_PEAK_RSS_BYTES, peak_kb
+
+
 _FINISHED: dict[str, dict[str, Any]] = {}
 
 
@@ -245,6 +259,7 @@ def test_killed_worker_is_restarted_and_the_job_resumes(serve: Serve) -> None:
         assert final["result"]["resumed_from_timesteps"] > 0  # not from step 0
         assert final["progress"]["timesteps"] == 60_000
         _policy_ok(c, final["result"])
+        _still_serving(serve, c)
         _FINISHED[job_id] = final
 
 
@@ -266,6 +281,7 @@ def test_killed_redis_is_restarted_and_nothing_is_lost(serve: Serve) -> None:
         for old_id, old in _FINISHED.items():  # what was stored before is still there
             assert _job(c, old_id)["result"] == old["result"]
             _policy_ok(c, old["result"])
+        _still_serving(serve, c)
         _FINISHED[job_id] = final
 
 
@@ -289,6 +305,7 @@ def test_frozen_redis_gets_quick_503s_not_hangs(serve: Serve) -> None:
             os.kill(redis_pid, signal.SIGCONT)
         serve.wait_ready(30)
         assert _job(c, some_job)["id"] == some_job
+        _still_serving(serve, c)
 
 
 def test_restart_of_serve_mid_job_hands_the_job_back_and_resumes(serve: Serve) -> None:
@@ -310,3 +327,4 @@ def test_restart_of_serve_mid_job_hands_the_job_back_and_resumes(serve: Serve) -
         for old_id, old in _FINISHED.items():
             assert _job(c, old_id)["result"] == old["result"]
             _policy_ok(c, old["result"])
+        _still_serving(serve, c)

@@ -166,6 +166,8 @@ def test_cancel_stops_a_job_stuck_in_one_huge_update_within_seconds(
     again = _submit(client, tiny_training(1000)).json()
     done = wait_for(client, again["id"], lambda j: j["status"] not in ("queued", "running"))
     assert done["status"] == "succeeded", done["error"]
+    dots = client.post("/v1/reference-paths", json=client.get("/v1/maps/dots-1").json())
+    assert dots.status_code == 200 and dots.json()["feasible"] is True
 
 
 @pytest.fixture
