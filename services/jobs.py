@@ -85,8 +85,10 @@ def validate_training(ctx: ServiceContext, training: dict[str, Any]) -> tuple[DQ
         raise InvalidOption(f"at most {s.max_batch_size}", "training.batch_size")
     if params.gradient_steps > s.max_gradient_steps:
         raise InvalidOption(f"at most {s.max_gradient_steps}", "training.gradient_steps")
+    # Checked when the caller sets them: the paper's default learning_starts (5,000) with a
+    # smaller budget only means a run without gradient steps, which costs nothing.
     for name in ("learning_starts", "train_freq"):
-        if getattr(params, name) > params.total_timesteps:
+        if name in training and getattr(params, name) > params.total_timesteps:
             raise InvalidOption("must not exceed training.total_timesteps", f"training.{name}")
     updates = params.gradient_updates()
     if updates > s.max_gradient_updates:

@@ -210,3 +210,11 @@ def test_a_full_redis_answers_503_and_keeps_what_it_has(small_redis: Any) -> Non
     got = client.get(f"/v1/training-jobs/{before.json()['id']}")  # reads still work
     assert got.status_code == 200 and got.json()["status"] == "queued"
     assert r.config_get("maxmemory-policy") == {"maxmemory-policy": "noeviction"}
+
+
+def test_a_small_budget_with_the_default_learning_starts_is_accepted(client: Any) -> None:
+    # Only a learning_starts the caller sets must fit the budget (the console sends none).
+    r = _submit(client, {"total_timesteps": 3000, "seed": 0})
+    assert r.status_code == 202, r.text
+    assert r.json()["training"]["learning_starts"] == 5000
+    assert client.delete(f"/v1/training-jobs/{r.json()['id']}").status_code == 200
