@@ -10,6 +10,7 @@ import logging
 import os
 import signal
 import threading
+from pathlib import Path
 from typing import Any
 
 from celery import signals
@@ -120,15 +121,16 @@ def _pool_pids() -> list[int]:
     """The worker main process's children (its pool processes), from ``/proc``."""
     me = os.getpid()
     out = []
-    for entry in os.listdir("/proc"):
-        if not entry.isdigit():
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
             continue
         try:
-            stat = open(f"/proc/{entry}/stat").read()  # noqa: SIM115
+            stat = (entry / "stat").read_text()
         except OSError:
             continue
+        # the parent pid is the second field after the parenthesised command name
         if int(stat.rsplit(")", 1)[1].split()[1]) == me:
-            out.append(int(entry))
+            out.append(int(entry.name))
     return out
 
 
