@@ -6,20 +6,21 @@ import json
 from collections.abc import AsyncIterator
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Depends, Header, Query, Request, Response
+from fastapi import APIRouter, Depends, Header, Path, Query, Request, Response
 from sse_starlette import EventSourceResponse, ServerSentEvent
 
 from api.deps import Ctx, Dispatch, Settings, Tenant, require_json
 from api.links import with_job_links
 from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
 from api.schemas import TrainingJobIn, TrainingJobList, TrainingJobOut
-from services import jobs, pictures
+from services import jobs, maps, pictures
 from services.job_events import JobEvent, async_redis, job_events
 from services.keys import Keys
 
 router = APIRouter(prefix="/v1/training-jobs", tags=["training jobs"])
 
 Status = Literal["queued", "running", "succeeded", "failed", "cancelled"]
+JobId = Annotated[str, Path(description="the job's id (job_<32 hex>)")]
 
 
 @router.post(
@@ -27,6 +28,8 @@ Status = Literal["queued", "running", "succeeded", "failed", "cancelled"]
     status_code=202,
     dependencies=[Depends(require_json)],
     response_model=TrainingJobOut,
+    response_model_exclude_unset=True,
+    operation_id="submit_training_job",
     summary="Submit a training job",
 )
 def submit(
@@ -36,14 +39,22 @@ def submit(
     dispatcher: Dispatch,
     settings: Settings,
     tenant: Tenant,
-    idempotency_key: Annotated[str | None, Header(max_length=200)] = None,
+    idempotency_key: Annotated[
+        str | None,
+        Header(
+            max_length=200,
+            description="the same key and body return the same job instead of a new one",
+        ),
+    ] = None,
 ) -> dict[str, Any]:
     """202 and the queued job; the same ``Idempotency-Key`` and body return the same job."""
+    data = body.to_core()
+    data["problem"] = maps.resolve_map_id(ctx, tenant=tenant, problem=data["problem"])
     view, created = jobs.submit_job(
         ctx,
         dispatcher,
         tenant=tenant,
-        body=body.to_core(),
+        body=data,
         idempotency_key=idempotency_key,
         max_active=settings.max_active_jobs_per_tenant,
     )
@@ -54,13 +65,21 @@ def submit(
     return view
 
 
-@router.get("", response_model=TrainingJobList, summary="List training jobs")
+@router.get(
+    "",
+    response_model=TrainingJobList,
+    response_model_exclude_unset=True,
+    operation_id="list_training_jobs",
+    summary="List training jobs",
+)
 def list_jobs(
     ctx: Ctx,
     tenant: Tenant,
-    status: Status | None = None,
-    limit: Annotated[int, Query(ge=1, le=100)] = 20,
-    page_token: Annotated[str | None, Query(max_length=200)] = None,
+    status: Annotated[Status | None, Query(description="only the jobs in this state")] = None,
+    limit: Annotated[int, Query(ge=1, le=100, description="jobs per page")] = 20,
+    page_token: Annotated[
+        str | None, Query(max_length=200, description="next_page_token of the previous page")
+    ] = None,
 ) -> dict[str, Any]:
     """The caller's jobs, newest first; pass ``next_page_token`` back for the next page."""
     page = jobs.list_jobs(ctx, tenant=tenant, status=status, limit=limit, page_token=page_token)
@@ -70,11 +89,13 @@ def list_jobs(
 @router.get(
     "/{job_id}",
     response_model=TrainingJobOut,
+    response_model_exclude_unset=True,
     responses={200: {"content": IMAGE_CONTENT}},
+    operation_id="get_training_job",
     summary="Get a training job",
 )
 def get_job(
-    job_id: str,
+    job_id: JobId,
     request: Request,
     ctx: Ctx,
     tenant: Tenant,
@@ -89,8 +110,14 @@ def get_job(
     return with_job_links(jobs.get_job(ctx, tenant=tenant, job_id=job_id))
 
 
-@router.delete("/{job_id}", response_model=TrainingJobOut, summary="Cancel a training job")
-def cancel_job(job_id: str, ctx: Ctx, tenant: Tenant) -> dict[str, Any]:
+@router.delete(
+    "/{job_id}",
+    response_model=TrainingJobOut,
+    response_model_exclude_unset=True,
+    operation_id="cancel_training_job",
+    summary="Cancel a training job",
+)
+def cancel_job(job_id: JobId, ctx: Ctx, tenant: Tenant) -> dict[str, Any]:
     """A queued job ends cancelled at once; a running one stops at its next progress check."""
     return with_job_links(jobs.cancel_job(ctx, tenant=tenant, job_id=job_id))
 
@@ -113,11 +140,24 @@ def _sse(ev: JobEvent, seq: int) -> ServerSentEvent:
 @router.get(
     "/{job_id}/events",
     response_class=EventSourceResponse,
-    responses={200: {"content": {"text/event-stream": {}}, "description": "the event stream"}},
+    responses={
+        200: {
+            "content": {
+                "text/event-stream": {
+                    "schema": {
+                        "type": "string",
+                        "description": "Server-Sent Events: state, progress, result (or gone)",
+                    }
+                }
+            },
+            "description": "the event stream",
+        }
+    },
+    operation_id="stream_training_job_events",
     summary="Stream a training job's progress",
     description=_EVENTS_DOC,
 )
-async def stream_job_events(job_id: str, ctx: Ctx, tenant: Tenant) -> EventSourceResponse:
+async def stream_job_events(job_id: JobId, ctx: Ctx, tenant: Tenant) -> EventSourceResponse:
     # An async route: a watcher is a coroutine polling Redis with an asyncio client (its
     # own connection, closed with the stream), never a thread held for the stream's life.
     client = async_redis(ctx.settings.redis_url or "")
