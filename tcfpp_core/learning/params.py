@@ -213,13 +213,17 @@ class DQNParams:
         out["net_arch"] = list(self.net_arch)
         return out
 
-    def q_network_parameters(self, obs_dim: int = 3, n_actions: int = 3) -> int:
+    def q_network_parameters(self, obs_dim: int | None = None, n_actions: int = 3) -> int:
         """Trainable parameters (weights and biases) of one Q-network [1].
 
-        Defaults: the observation ``(x, y, θ)`` and the three actions of
-        ``tcfpp/TetheredRobot-v0``. The stored policy holds the network twice (online and
-        target) and Adam's two moments of the online one, about 16 bytes per parameter.
+        Defaults: the three actions of ``tcfpp/TetheredRobot-v0`` and its observation
+        ``(x, y, θ)``, or with ``fourier_octaves`` its Fourier features, of length
+        ``4 + 4 * fourier_octaves`` (``features.fourier_dim``). The stored policy holds the
+        network twice (online and target) and Adam's two moments of the online one, about
+        16 bytes per parameter.
         """
+        if obs_dim is None:
+            obs_dim = 4 + 4 * self.fourier_octaves if self.fourier_octaves else 3
         widths = (obs_dim, *self.net_arch, n_actions)
         return sum(a * b + b for a, b in itertools.pairwise(widths))
 

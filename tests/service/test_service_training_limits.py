@@ -65,6 +65,9 @@ def test_parameter_count_is_that_of_the_q_network() -> None:
     assert DQNParams().q_network_parameters() == 3 * 256 + 256 + 256 * 256 + 256 + 256 * 3 + 3
     p = DQNParams(total_timesteps=1000, learning_starts=100, train_freq=4, gradient_steps=2)
     assert p.gradient_updates() == 225 * 2  # ceil(900 / 4) updates of 2 steps
+    # with 6 octaves of Fourier features the input is 4 + 4 * 6 = 28 wide
+    fourier = DQNParams(net_arch=(64, 64), fourier_octaves=6)
+    assert fourier.q_network_parameters() == 28 * 64 + 64 + 64 * 64 + 64 + 64 * 3 + 3
 
 
 def test_the_paper_settings_are_within_the_limits(client: Any) -> None:
@@ -214,7 +217,8 @@ def test_a_full_redis_answers_503_and_keeps_what_it_has(small_redis: Any) -> Non
 
 def test_a_small_budget_with_the_default_learning_starts_is_accepted(client: Any) -> None:
     # Only a learning_starts the caller sets must fit the budget (the console sends none).
-    r = _submit(client, {"total_timesteps": 3000, "seed": 0})
+    r = _submit(client, {"preset": "table1", "total_timesteps": 3000, "seed": 0})
     assert r.status_code == 202, r.text
     assert r.json()["training"]["learning_starts"] == 5000
+    assert r.json()["training"]["preset"] == "table1"
     assert client.delete(f"/v1/training-jobs/{r.json()['id']}").status_code == 200
