@@ -89,7 +89,13 @@ def test_submit_progress_succeeded_and_policy_download(client: Any, worker: Any)
 def test_cancel_queued_and_running_jobs(client: Any, worker: Any, ctx: Any) -> None:
     # The shared test worker runs one job at a time, so a second job waits in the queue.
     running = _submit(client, tiny_training(200_000)).json()
-    wait_for(client, running["id"], lambda j: j["status"] == "running", timeout_s=60)
+    # Training, not setting up: a stop during set-up may be a SIGKILL with no step done.
+    wait_for(
+        client,
+        running["id"],
+        lambda j: j["status"] == "running" and j["progress"]["timesteps"] > 0,
+        timeout_s=60,
+    )
     queued = _submit(client, tiny_training(3000)).json()
     assert client.get(f"/v1/training-jobs/{queued['id']}").json()["status"] == "queued"
 

@@ -101,7 +101,9 @@ def test_policy_quota_at_submission_and_at_store_time(
     tenant = "t_" + roomy.app.state.key_digests[0][:32]
     assert ctx.policies.used_bytes(tenant) == size
 
-    estimate = estimated_policy_bytes(DQNParams.from_dict(tiny_training(1500), ignore={"seed"}))
+    estimate = estimated_policy_bytes(
+        DQNParams.from_dict(tiny_training(1500), ignore={"seed", "preset"})
+    )
     assert estimate > size  # an upper estimate
     tight = make_client(api_keys="quota-a", policy_quota_bytes=size + estimate - 1)
     r = tight.post("/v1/training-jobs", json=body, headers=auth)
