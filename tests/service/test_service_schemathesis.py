@@ -101,6 +101,21 @@ large_app = create_app(
         heavy_queue=2,
     )
 )
+
+
+def _without_examples(node: Any) -> Any:
+    if isinstance(node, dict):
+        return {
+            k: _without_examples(v) for k, v in node.items() if k not in ("example", "examples")
+        }
+    if isinstance(node, list):
+        return [_without_examples(v) for v in node]
+    return node
+
+
+# This test's bodies come from its own strategies (schemathesis refuses to combine them
+# with the document's examples), so its app serves the document without examples.
+large_app.openapi_schema = _without_examples(large_app.openapi())
 large_schema = schemathesis.openapi.from_asgi("/openapi.json", large_app).include(
     path_regex="^/v1/(reference-paths|evaluations)$"
 )
