@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterator
+from collections.abc import AsyncIterator, Iterator
+from contextlib import asynccontextmanager
 
 from fastapi import Depends, FastAPI
 from fastapi.middleware.cors import CORSMiddleware
@@ -16,6 +17,7 @@ from api.errors import install_error_handlers
 from api.middleware import BodyLimitMiddleware, MetricsMiddleware
 from api.openapi import install_openapi, operation_id, problem_responses
 from api.routes import (
+    console,
     docs,
     evaluations,
     health,
@@ -26,6 +28,7 @@ from api.routes import (
     training_jobs,
 )
 from api.settings import ApiSettings
+from services.compute import ComputePool, RateLimiter
 from services.context import ServiceContext
 from services.dispatch import Dispatcher
 from worker.celery_app import CeleryDispatcher, make_celery
@@ -74,11 +77,28 @@ class _JobsCollector(Collector):
 def create_app(settings: ApiSettings | None = None) -> FastAPI:
     """Build the API for ``settings`` (default: from the ``TCFPP_*`` environment)."""
     settings = settings or ApiSettings()
+    exposure = settings.exposure_problem()
+    if exposure is not None:
+        raise RuntimeError(exposure)
     ctx = ServiceContext.from_settings(settings)
     # The one place the API names the Celery implementation; everything else sees the
     # Dispatcher protocol (app.state.dispatcher, the Dispatch dependency).
     dispatcher: Dispatcher = CeleryDispatcher(make_celery(settings), ctx.redis)
+    light, heavy = settings.lanes()
+    compute = ComputePool(
+        light=light,
+        heavy=heavy,
+        task_timeout_s=settings.task_timeout_s,
+        max_heavy_per_tenant=settings.max_heavy_per_tenant,
+    )
+
+    @asynccontextmanager
+    async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
+        yield
+        compute.close()
+
     app = FastAPI(
+        lifespan=lifespan,
         title="TCFPP planning service",
         version="1.0.0",
         description="Tangle- and contact-free path planning for tethered mobile robots: "
@@ -91,6 +111,8 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
     app.state.ctx = ctx
     app.state.dispatcher = dispatcher
     app.state.key_digests = settings.key_digests()
+    app.state.compute = compute
+    app.state.rate_limiter = RateLimiter(settings.rate_limit_per_s, settings.rate_burst)
     registry = CollectorRegistry()
     requests = Counter(
         "tcfpp_http_requests",
@@ -113,6 +135,8 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
     for module in (maps, reference_paths, evaluations, training_jobs, policies, missions):
         app.include_router(module.router, dependencies=auth, responses=problem_responses())
     app.include_router(health.router)
+    app.include_router(console.router)
+    app.mount("/console", console.static_files(), name="console")
     docs.install_docs(app)
     install_openapi(app, allow_yen=settings.allow_yen)
     # Outermost first: metrics see every answer, including a 413 from the body limit.

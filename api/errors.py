@@ -20,11 +20,14 @@ from services.errors import (
     Conflict,
     IdempotencyMismatch,
     NotFound,
+    Overloaded,
     QueueFull,
+    QuotaExceeded,
+    RateLimited,
     ServiceError,
     Unavailable,
 )
-from tcfpp_core.exceptions import InfeasibleGoal, NoPath, TcfppError
+from tcfpp_core.exceptions import InfeasibleGoal, LimitExceeded, NoPath, TcfppError, TooComplex
 
 __all__ = ["PROBLEM_JSON", "ApiError", "install_error_handlers", "problem_response"]
 
@@ -111,6 +114,18 @@ def _validation(request: Request, exc: RequestValidationError) -> JSONResponse:
 
 
 def _core(request: Request, exc: TcfppError) -> JSONResponse:
+    if isinstance(exc, LimitExceeded | TooComplex):
+        too_complex = isinstance(exc, TooComplex)
+        body_errors = [{"field": exc.field or "body", "message": exc.message, "limit": exc.limit}]
+        resp = problem_response(
+            request,
+            422,
+            "too-complex" if too_complex else "limit-exceeded",
+            "Too complex to plan within the limits" if too_complex else "Limit exceeded",
+            str(exc),
+            errors=body_errors,
+        )
+        return resp
     if isinstance(exc, InfeasibleGoal):
         slug, title = "infeasible-goal", "Goal unreachable with this cable"
     elif isinstance(exc, NoPath):
@@ -146,6 +161,24 @@ def _service(request: Request, exc: ServiceError) -> JSONResponse:
             errors=errors,
             headers={"Retry-After": "1"},
         )
+    if isinstance(exc, RateLimited):
+        return problem_response(
+            request,
+            429,
+            "rate-limited",
+            "Too many requests",
+            exc.message,
+            headers={"Retry-After": str(exc.retry_after_s)},
+        )
+    if isinstance(exc, Overloaded):
+        return problem_response(
+            request,
+            503,
+            "overloaded",
+            "Planning capacity exhausted",
+            exc.message,
+            headers={"Retry-After": str(exc.retry_after_s)},
+        )
     if isinstance(exc, QueueFull):
         return problem_response(
             request,
@@ -154,6 +187,15 @@ def _service(request: Request, exc: ServiceError) -> JSONResponse:
             "Too many unfinished jobs",
             exc.message,
             headers={"Retry-After": str(exc.retry_after_s)},
+        )
+    if isinstance(exc, QuotaExceeded):
+        return problem_response(
+            request,
+            507,
+            "storage-quota-exceeded",
+            "Policy storage quota exceeded",
+            exc.message,
+            errors=errors,
         )
     if isinstance(exc, Unavailable):
         return problem_response(
@@ -195,6 +237,18 @@ def _redis(request: Request, exc: Exception) -> JSONResponse:
     )
 
 
+def _redis_full(request: Request, exc: Exception) -> JSONResponse:
+    _log.warning("redis refused a write: %s", exc)
+    return problem_response(
+        request,
+        503,
+        "store-full",
+        "Service unavailable",
+        "the job store is full (its memory limit is reached); nothing was written",
+        headers={"Retry-After": "30"},
+    )
+
+
 def _unexpected(request: Request, exc: Exception) -> JSONResponse:
     _log.exception("unhandled error on %s", request.url.path)
     return problem_response(
@@ -211,4 +265,6 @@ def install_error_handlers(app: FastAPI) -> None:
     app.add_exception_handler(StarletteHTTPException, _http)  # type: ignore[arg-type]
     app.add_exception_handler(redis.ConnectionError, _redis)
     app.add_exception_handler(redis.TimeoutError, _redis)
+    app.add_exception_handler(redis.exceptions.OutOfMemoryError, _redis_full)
+    app.add_exception_handler(redis.exceptions.BusyLoadingError, _redis)
     app.add_exception_handler(Exception, _unexpected)

@@ -13,8 +13,10 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 __all__ = [
+    "BelowMarginOut",
     "CableAnswerOut",
     "CandidateOut",
+    "ClearanceOut",
     "EvaluationOut",
     "FallbackOut",
     "FieldErrorOut",
@@ -24,9 +26,12 @@ __all__ = [
     "MapSummaryOut",
     "MetricsOut",
     "PlanOut",
+    "PoseOut",
+    "PosePathOut",
     "ProblemDetails",
     "ReadyChecksOut",
     "ReadyOut",
+    "ReferenceAnswerBase",
     "ReferencePathOut",
     "RolloutOut",
     "TraceOut",
@@ -134,14 +139,57 @@ class CableAnswerOut(_Out):
     )
 
 
-class ReferencePathOut(_Out):
-    """The answer of Algorithm 2: whether the goal is reachable with this cable, and the
-    reference path."""
+class PoseOut(_Out):
+    """A pose of a path, in the map frame."""
+
+    x: float = Field(description="[m]")
+    y: float = Field(description="[m]")
+    yaw: float = Field(
+        description="heading [rad]: along the outgoing segment; the last the goal heading, if given"
+    )
+
+
+class PosePathOut(_Out):
+    """A path as nav_msgs/Path: a frame and poses."""
+
+    frame_id: str = Field(description="the map's frame")
+    poses: list[PoseOut] = Field(description="the poses, start first")
+
+
+class BelowMarginOut(_Out):
+    """A segment of the reference path closer to an obstacle than radius + clearance."""
+
+    segment: int = Field(description="index of the segment (0: start to second point)")
+    clearance: float = Field(description="its clearance beyond the robot radius [m]")
+
+
+class ClearanceOut(_Out):
+    """How much room the reference path keeps."""
+
+    kept: float | None = Field(
+        default=None,
+        description="the margin beyond the radius the path was drawn with [m] "
+        "(robot.clearance, or less where the class has no room)",
+    )
+    below_margin: list[BelowMarginOut] = Field(
+        default_factory=list, description="segments closer than radius + clearance"
+    )
+
+
+class ReferenceAnswerBase(_Out):
+    """The fields of Algorithm 2's answer shared by a reference path and a mission leg."""
 
     feasible: bool = Field(description="a class was found whose taut cable is shorter than L")
     method: str = Field(description="the enumeration method used (default or yen)")
+    frame_id: str | None = Field(default=None, description="the map's frame of every path")
     reference_path: PathOut | None = Field(
         description="the chosen path, start first, goal last [m]; null when infeasible"
+    )
+    path: PosePathOut | None = Field(
+        default=None, description="the same path as poses (nav_msgs/Path style)"
+    )
+    clearance: ClearanceOut | None = Field(
+        default=None, description="the room the reference path keeps"
     )
     length: float | None = Field(description="its length [m]")
     h_signature: HSignatureOut | None = Field(description="its class")
@@ -160,6 +208,16 @@ class ReferencePathOut(_Out):
     thin_only_classes: list[HSignatureOut] = Field(
         default_factory=list,
         description="classes feasible for a thin path with no robot path within search_bound",
+    )
+
+
+class ReferencePathOut(ReferenceAnswerBase):
+    """The answer of Algorithm 2: whether the goal is reachable with this cable, and the
+    reference path."""
+
+    guide: PosePathOut | None = Field(
+        default=None,
+        description="the chosen class drawn with room to spare, as poses; the path to drive",
     )
 
 

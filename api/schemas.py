@@ -8,11 +8,12 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, Strict
 
 from api.responses import (
     JobErrorOut,
     JobResultOut,
+    ReferenceAnswerBase,
     ReferencePathOut,
     TrainingParamsOut,
     TrainingProgressOut,
@@ -47,7 +48,14 @@ __all__ = [
     "TrainingJobOut",
 ]
 
-PointIn = tuple[float, float]
+# Strict scalars: "15" or true where a number is expected is an error (422 naming the
+# field), not coerced; an integer is a number. A client generated from the OpenAPI
+# schema expects exactly this.
+Num = Annotated[float, Strict()]
+Int = Annotated[int, Strict()]
+Bool = Annotated[bool, Strict()]
+
+PointIn = tuple[Num, Num]
 
 
 class _In(BaseModel):
@@ -77,8 +85,8 @@ ObstacleIn = Annotated[RectangleIn | PolygonIn, Field(discriminator="type")]
 class MapIn(_In):
     """The world ``[0, width] x [0, height]`` [m]; obstacle k is the k-th entry (1-based)."""
 
-    width: float = Field(gt=0, description="world width [m]")
-    height: float = Field(gt=0, description="world height [m]")
+    width: Num = Field(gt=0, description="world width [m]")
+    height: Num = Field(gt=0, description="world height [m]")
     obstacles: list[ObstacleIn] = Field(
         default_factory=list, description="the obstacles; obstacle k is the k-th (1-based)"
     )
@@ -87,22 +95,22 @@ class MapIn(_In):
 class RobotIn(_In):
     """The robot disc."""
 
-    radius: float = Field(default=0.5, gt=0, description="robot radius [m], paper §5.3: 0.5")
+    radius: Num = Field(default=0.5, gt=0, description="robot radius [m], paper §5.3: 0.5")
 
 
 class PoseIn(_In):
     """A pose: position [m] and heading [rad]."""
 
-    x: float = Field(description="[m]")
-    y: float = Field(description="[m]")
-    theta: float | None = Field(default=None, description="heading [rad] from +x; default 0")
+    x: Num = Field(description="[m]")
+    y: Num = Field(description="[m]")
+    theta: Num | None = Field(default=None, description="heading [rad] from +x; default 0")
 
 
 class CableIn(_In):
     """The cable: base [m], length [m], and the deployed cable (Scenario 2) if any."""
 
     base: PointIn = Field(description="where the cable is fixed [x, y] [m]")
-    length: float = Field(gt=0, description="total cable length L [m]")
+    length: Num = Field(gt=0, description="total cable length L [m]")
     nodes: list[PointIn] | None = Field(
         default=None,
         max_length=5000,
@@ -142,41 +150,41 @@ class EvaluationIn(_In):
     path: list[PointIn] = Field(
         min_length=2, max_length=10_000, description="waypoints [x, y] to track, inside the map [m]"
     )
-    record_trace: bool = Field(default=False, description="also return the per-step trace")
+    record_trace: Bool = Field(default=False, description="also return the per-step trace")
 
 
 class TrainingIn(_In):
     """DQN options (paper Table 1 defaults; every field optional)."""
 
-    total_timesteps: int | None = Field(
+    total_timesteps: Int | None = Field(
         default=None, description="training budget [environment steps]; default 300000"
     )
-    seed: int | None = Field(default=None, description="seeds everything; default 0")
-    learning_rate: float | None = Field(default=None, description="Adam learning rate; 1e-3")
-    gamma: float | None = Field(default=None, description="discount factor γ; 0.9")
-    buffer_size: int | None = Field(
+    seed: Int | None = Field(default=None, description="seeds everything; default 0")
+    learning_rate: Num | None = Field(default=None, description="Adam learning rate; 1e-3")
+    gamma: Num | None = Field(default=None, description="discount factor γ; 0.9")
+    buffer_size: Int | None = Field(
         default=None, description="replay buffer size [transitions]; 10000"
     )
-    batch_size: int | None = Field(default=None, description="minibatch size; 32")
-    target_update_interval: int | None = Field(
+    batch_size: Int | None = Field(default=None, description="minibatch size; 32")
+    target_update_interval: Int | None = Field(
         default=None, description="target network update period [steps]; 30"
     )
-    learning_starts: int | None = Field(
+    learning_starts: Int | None = Field(
         default=None, description="steps before learning starts; 5000"
     )
-    exploration_fraction: float | None = Field(
+    exploration_fraction: Num | None = Field(
         default=None, description="fraction of the budget ε decays over; 0.6"
     )
-    exploration_initial_eps: float | None = Field(default=None, description="initial ε; 0.9")
-    exploration_final_eps: float | None = Field(default=None, description="final ε; 0.05")
-    net_arch: list[int] | None = Field(
+    exploration_initial_eps: Num | None = Field(default=None, description="initial ε; 0.9")
+    exploration_final_eps: Num | None = Field(default=None, description="final ε; 0.05")
+    net_arch: list[Int] | None = Field(
         default=None, max_length=8, description="hidden layer widths; [256, 256]"
     )
-    train_freq: int | None = Field(
+    train_freq: Int | None = Field(
         default=None, description="environment steps per gradient update round; 4"
     )
-    gradient_steps: int | None = Field(default=None, description="gradient steps per round; 1")
-    max_grad_norm: float | None = Field(default=None, description="gradient clipping norm; 10")
+    gradient_steps: Int | None = Field(default=None, description="gradient steps per round; 1")
+    max_grad_norm: Num | None = Field(default=None, description="gradient clipping norm; 10")
 
 
 class TrainingJobIn(_In):
@@ -209,20 +217,18 @@ class PlannerIn(_In):
     method: Literal["default", "yen"] | None = Field(
         default=None, description="enumeration method; yen only where TCFPP_ALLOW_YEN is on"
     )
-    k: int | None = Field(default=None, ge=1, le=500, description="Yen's k (method yen)")
-    grid_resolution: float | None = Field(
-        default=None, description="grid resolution [m], method yen"
-    )
-    quad_segs: int | None = Field(
+    k: Int | None = Field(default=None, ge=1, le=500, description="Yen's k (method yen)")
+    grid_resolution: Num | None = Field(default=None, description="grid resolution [m], method yen")
+    quad_segs: Int | None = Field(
         default=None, description="segments per quarter circle of the inflated obstacles"
     )
-    bound_margin: float | None = Field(
+    bound_margin: Num | None = Field(
         default=None, description="slack added to the enumeration's length bound [m]"
     )
-    max_expansions: int | None = Field(
+    max_expansions: Int | None = Field(
         default=None, ge=1, le=100_000, description="search budget [expanded states]"
     )
-    max_candidates: int | None = Field(
+    max_candidates: Int | None = Field(
         default=None, ge=1, le=500, description="most classes examined"
     )
 
@@ -251,15 +257,15 @@ class MissionIn(_In):
 class GoalIn(_In):
     """A goal position [m]."""
 
-    x: float = Field(description="[m]")
-    y: float = Field(description="[m]")
+    x: Num = Field(description="[m]")
+    y: Num = Field(description="[m]")
 
 
 class LegIn(_In):
     """The body of ``POST /v1/missions/{id}/legs``."""
 
     goal: GoalIn = Field(description="the leg's goal")
-    h_signature: list[int] | None = Field(
+    h_signature: list[Int] | None = Field(
         default=None,
         max_length=200,
         description="the leg's class (e.g. an unwinding advice's); default: Algorithm 2's",
@@ -276,7 +282,7 @@ class LegIn(_In):
 class ProgressIn(_In):
     """The body of ``POST /v1/missions/{id}/progress``."""
 
-    poses: list[tuple[float, float, float]] | None = Field(
+    poses: list[tuple[Num, Num, Num]] | None = Field(
         default=None,
         min_length=1,
         max_length=20_000,
@@ -285,8 +291,8 @@ class ProgressIn(_In):
     measured_cable: list[PointIn] | None = Field(
         default=None, min_length=2, max_length=5000, description="base first, robot last [m]"
     )
-    done: bool = Field(default=True, description="the report ends its leg")
-    planned: bool = Field(
+    done: Bool = Field(default=True, description="the report ends its leg")
+    planned: Bool = Field(
         default=False, description="instead of poses: the robot drove the open leg's plan"
     )
 
@@ -434,7 +440,7 @@ class HistoryRowOut(_Out):
     shape: str = Field(description="where the cable's shape came from")
 
 
-class LegPlanOut(ReferencePathOut):
+class LegPlanOut(ReferenceAnswerBase):
     """A mission leg's plan: the reference-path answer for the leg, its goal, its guide
     and, when refused, the unwinding advice."""
 

@@ -16,6 +16,7 @@ from typing import Any
 
 from services import planning, policies
 from services.context import ServiceContext
+from services.limits import PlanningLimits
 from services.planning import CPU_SLOT, parse_problem
 from tcfpp_core._types import Polyline
 from tcfpp_core.exceptions import InvalidOption
@@ -72,13 +73,21 @@ def map_picture(name: str, fmt: str) -> bytes:
 
 
 def reference_path_picture(
-    data: dict[str, Any], fmt: str, *, max_obstacles: int, method: str = "default", k: int = 120
+    data: dict[str, Any],
+    fmt: str,
+    *,
+    max_obstacles: int,
+    method: str = "default",
+    k: int = 120,
+    limits: PlanningLimits | None = None,
 ) -> bytes:
     """``POST /v1/reference-paths`` as a picture: the reference path in red; when none is
     feasible, the problem alone, titled with the advice."""
     _check(fmt)
     problem = parse_problem(data, max_obstacles=max_obstacles)
-    answer = planning.reference_path(data, max_obstacles=max_obstacles, method=method, k=k)
+    answer = planning.reference_path(
+        data, max_obstacles=max_obstacles, method=method, k=k, limits=limits
+    )
     title = None
     if not answer["feasible"]:
         title = "infeasible: " + str(answer.get("message") or "no class fits the cable")

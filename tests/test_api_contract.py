@@ -266,10 +266,11 @@ def test_every_response_is_typed(openapi: dict[str, Any]) -> None:
     for method, path, op in _operations(openapi):
         for status, response in op["responses"].items():
             for media, body in response.get("content", {}).items():
-                if media.startswith("image/") or media in ("application/zip", "text/plain"):
-                    assert body["schema"] == {"type": "string", "format": "binary"} or (
-                        media == "text/plain"
-                    )
+                if media.startswith("image/") or media == "application/zip":
+                    assert body["schema"] == {"type": "string", "format": "binary"}
+                    continue
+                if media in ("text/plain", "text/event-stream"):  # text, described
+                    assert body["schema"]["type"] == "string"
                     continue
                 schema = body.get("schema", {})
                 if schema.get("type") == "array":

@@ -15,8 +15,10 @@ from api.responses import HealthOut, ReadyOut
 router = APIRouter(tags=["operations"])
 
 
+# ``async`` and dependency-free: answered on the event loop, never behind the thread pool
+# or the planning lanes.
 @router.get("/healthz", response_model=HealthOut, operation_id="get_health", summary="Liveness")
-def healthz() -> dict[str, str]:
+async def healthz() -> dict[str, str]:
     """The process is up."""
     return {"status": "ok"}
 

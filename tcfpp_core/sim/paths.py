@@ -2,9 +2,11 @@
 (L_path, §6.2) and dense resampling, from :mod:`tcfpp_core.geometry.polyline`.
 
 The path file format is whatever document carries a path, as the service returns it or
-takes it: ``{"path": [[x, y], ...]}`` (the body of an evaluation, a plain path file), the
-answer of a reference path (``reference_path``), the result of a training job or of a
-policy's rollout (``planned_path``), or a whole training job (its ``result``). The CLI's
+takes it: ``{"path": [[x, y], ...]}`` (the body of an evaluation, a plain path file) or
+``{"path": {"frame_id": ..., "poses": [{"x", "y", "yaw"}, ...]}}`` (nav_msgs/Path style),
+the answer of a reference path (``path``, else ``reference_path``), the result of a
+training job or of a policy's rollout (``planned_path``), or a whole training job (its
+``result``). Points are in the map's frame, as every answer gives them. The CLI's
 ``simulate`` and ``render`` read it with :func:`path_from_document`, so anything the API
 returns can be fed back to them as it is.
 """
@@ -106,4 +108,37 @@ def path_from_document(
             label = f"planned path ({source})" if isinstance(source, str) else "planned path"
         else:
             label = method if isinstance(method, str) and method else name
-    return label, validate_path(doc[key], wmap, field)
+    value = doc[key]
+    if isinstance(value, Mapping):
+        value = _pose_points(value, field)
+    path = validate_path(_to_grid(value, wmap), wmap, field)
+    return label, path
+
+
+def _pose_points(value: Mapping[str, object], field: str) -> list[object]:
+    """The ``[x, y]`` points of a nav_msgs/Path-style ``{"frame_id", "poses": [{x, y,
+    yaw}]}`` (how answers carry ``path`` and ``guide``)."""
+    poses = value.get("poses")
+    if isinstance(poses, str | bytes) or not isinstance(poses, Sequence):
+        raise InvalidPath("must be a list of [x, y] points or {frame_id, poses}", field)
+    out: list[object] = []
+    for i, pose in enumerate(poses):
+        if not isinstance(pose, Mapping) or "x" not in pose or "y" not in pose:
+            raise InvalidPath("must be a pose {x, y, yaw}", f"{field}.poses[{i}]")
+        out.append([pose["x"], pose["y"]])
+    return out
+
+
+def _to_grid(value: object, wmap: WorldMap) -> object:
+    """Points given in the map frame (as every answer gives them), in the grid frame; left
+    as they are when the frames coincide or the value is not a list of pairs."""
+    if wmap.frame.is_identity or not isinstance(value, Sequence) or isinstance(value, str):
+        return value
+    out: list[object] = []
+    for p in value:
+        ok = isinstance(p, Sequence) and not isinstance(p, str) and len(p) == 2
+        if ok and all(isinstance(c, int | float) and not isinstance(c, bool) for c in p):
+            out.append(list(wmap.frame.to_grid((float(p[0]), float(p[1])))))
+        else:
+            out.append(p)
+    return out
