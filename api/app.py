@@ -74,6 +74,21 @@ class _JobsCollector(Collector):
         yield depth
 
 
+class _ComputeCollector(Collector):
+    """Planning tasks running or queued per lane, read at scrape time."""
+
+    def __init__(self, compute: ComputePool) -> None:
+        self.compute = compute
+
+    def collect(self) -> Iterator[GaugeMetricFamily]:
+        g = GaugeMetricFamily(
+            "tcfpp_compute_in_flight", "Planning tasks running or queued, by lane", labels=["lane"]
+        )
+        for lane in ("light", "heavy"):
+            g.add_metric([lane], self.compute.in_flight(lane))
+        yield g
+
+
 def create_app(settings: ApiSettings | None = None) -> FastAPI:
     """Build the API for ``settings`` (default: from the ``TCFPP_*`` environment)."""
     settings = settings or ApiSettings()
@@ -128,6 +143,7 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
         registry=registry,
     )
     registry.register(_JobsCollector(ctx, dispatcher))
+    registry.register(_ComputeCollector(compute))
     app.state.registry = registry
 
     install_error_handlers(app)
@@ -140,7 +156,11 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
     docs.install_docs(app)
     install_openapi(app, allow_yen=settings.allow_yen)
     # Outermost first: metrics see every answer, including a 413 from the body limit.
-    app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
+    app.add_middleware(
+        BodyLimitMiddleware,
+        max_bytes=settings.max_body_bytes,
+        per_path={"/v1/maps": settings.max_map_bytes},
+    )
     app.add_middleware(MetricsMiddleware, requests=requests, latency=latency)
     if settings.cors_allowed_origins:
         # outermost: a preflight is answered before auth, limits or metrics see it

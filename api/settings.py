@@ -84,7 +84,7 @@ class ApiSettings(ServiceSettings):
         default=8, ge=0, description="Heavy tasks accepted beyond the running ones; then 503."
     )
     heavy_nice: int = Field(
-        default=10,
+        default=19,
         ge=0,
         le=19,
         description="Scheduling niceness of the heavy lane's processes (light ones go first).",
@@ -102,6 +102,11 @@ class ApiSettings(ServiceSettings):
     )
     rate_burst: int = Field(
         default=2000, ge=1, description="Token-bucket depth of the per-tenant rate limit."
+    )
+    max_map_bytes: int = Field(
+        default=64 * 1_048_576,
+        ge=1024,
+        description="Largest body of POST /v1/maps (a map image or grid) [bytes].",
     )
     max_body_bytes: int = Field(
         default=1_048_576, ge=1024, description="Largest request body accepted [bytes]."

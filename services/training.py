@@ -449,6 +449,7 @@ def _child_main(wfd: int, parent: int, args: dict[str, Any]) -> None:  # pragma:
         signal.signal(signal.SIGTERM, lambda *_: stop.set())
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         signal.signal(signal.SIGUSR1, signal.SIG_IGN)
+        signal.signal(signal.SIGUSR2, signal.SIG_IGN)
         out = os.fdopen(wfd, "w", encoding="utf-8")
 
         def send(kind: str, data: Any) -> None:
@@ -526,10 +527,11 @@ def _child_train(
 
 
 def pipeline_params(training: dict[str, Any]) -> tuple[Any, int]:
-    """The pipeline settings and seed of a job's ``training`` object (validated at submit)."""
-    from tcfpp_core.learning.params import DQNParams
-    from tcfpp_core.learning.pipeline import PipelineParams
+    """The pipeline settings and seed of a job's ``training`` object (validated at submit):
+    the preset ``training.preset`` (default ``fast``) with the job's DQN overrides."""
+    from tcfpp_core.learning.presets import DEFAULT_PRESET, preset_params
 
     options = dict(training)
     seed = int(options.pop("seed", 0))
-    return PipelineParams(dqn=DQNParams.from_dict(options)), seed
+    preset = options.pop("preset", DEFAULT_PRESET)
+    return preset_params(preset, options), seed

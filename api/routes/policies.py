@@ -30,11 +30,7 @@ def get_policy(policy_id: PolicyId, ctx: Ctx, tenant: Tenant) -> dict[str, Any]:
 
 
 @router.delete(
-    "/{policy_id}",
-    status_code=204,
-    responses={204: {"description": "deleted"}},
-    operation_id="delete_policy",
-    summary="Delete a policy",
+    "/{policy_id}", status_code=204, operation_id="delete_policy", summary="Delete a policy"
 )
 def delete_policy(policy_id: PolicyId, ctx: Ctx, tenant: Tenant) -> Response:
     """Delete the stored policy; its bytes no longer count against the caller's quota."""

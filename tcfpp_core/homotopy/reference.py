@@ -31,10 +31,11 @@ robot's path is also a cable path), so each cable look-up has a finite bound too
 Clearance and guide (ours, not the paper's). The class is chosen as above, for a disc of
 the robot's radius. The returned path is then the shortest path *of that class* for a disc
 of ``radius + clearance`` (``robot.clearance``), so it keeps the safety margin wherever the
-class allows it; where a gap of the class is narrower, the margin is halved, then dropped
-(the path keeps what room there is) and ``clearance.below_margin`` lists the segments
-that come closer than ``radius + clearance`` to an obstacle or a wall. The ``guide`` is the
-same class drawn for ``radius + clearance + guide_margin`` (with the same fallback): a
+class allows it; where a gap of the class is narrower, it is the path for the radius alone
+(the shortest of the class: it keeps what room there is) and ``clearance.below_margin``
+lists the segments that come closer than ``radius + clearance`` to an obstacle or a wall.
+The ``guide`` is the same class drawn for ``radius + kept + guide_margin`` (else the
+returned path itself): a
 path a pure-pursuit tracker can follow without touching anything, cheap enough for the
 synchronous call (one more search on a cached graph). Neither changes the class, hence
 neither changes the cable or the feasibility.
@@ -56,6 +57,7 @@ from tcfpp_core.homotopy.hsearch import (
     DEFAULT_MAX_EXPANSIONS,
     ClassEnumerator,
     ClassPath,
+    TargetSearch,
     shortest_path_in_class,
 )
 from tcfpp_core.homotopy.signature import concat, h_signature
@@ -73,6 +75,11 @@ __all__ = [
 
 METHODS = ("default", "yen")
 """Enumeration methods: the complete H-augmented search, or the paper's Algorithm 1."""
+
+_DRAW_QUAD_SEGS = 2
+"""Disc approximation of the clearance and guide drawings (an 8-gon, circumradius
+``1.08 r``): they only need to keep their margin, which a coarser outer polygon keeps with
+room to spare, on graphs about half the size."""
 
 _LATE_BUDGET_DIVISOR = 5
 """The search for a robot path beyond the bound gets this fraction of the budget."""
@@ -361,7 +368,8 @@ class _CableLengths:
 
 class _CableOracle:
     """Required cable lengths: exact below ``L`` (decides feasibility, complete), and,
-    for reporting only, exact above ``L`` within a small separate budget."""
+    for reporting only, exact above ``L`` within a small separate budget. The two
+    enumerations are started only when a targeted search leaves a class unanswered."""
 
     def __init__(
         self,
@@ -375,40 +383,80 @@ class _CableOracle:
         limits: dict[str, Any],
     ) -> None:
         self.length = length
-        self.feasibility = _CableLengths(
-            ClassEnumerator(
-                graph,
-                base,
-                goal,
-                bound=length,
-                max_expansions=budget,
-                with_paths=False,
-                **limits,
+        self._graph, self._base, self._goal, self._budget = graph, base, goal, budget
+        self._report_bound, self._report_budget = report_bound, report_budget
+        self._limits = limits
+        self._feasibility: _CableLengths | None = None
+        self._report: _CableLengths | None = None
+
+    @property
+    def feasibility(self) -> _CableLengths:
+        """The lazily started enumeration of base→goal classes shorter than ``L``."""
+        if self._feasibility is None:
+            self._feasibility = _CableLengths(
+                ClassEnumerator(
+                    self._graph,
+                    self._base,
+                    self._goal,
+                    bound=self.length,
+                    max_expansions=self._budget,
+                    with_paths=False,
+                    **self._limits,
+                )
             )
-        )
-        self._report = _CableLengths(
-            ClassEnumerator(
-                graph,
-                base,
-                goal,
-                bound=report_bound,
-                max_expansions=report_budget,
-                with_paths=False,
-                **limits,
+        return self._feasibility
+
+    @property
+    def report(self) -> _CableLengths:
+        """The lazily started reporting enumeration (small budget)."""
+        if self._report is None:
+            self._report = _CableLengths(
+                ClassEnumerator(
+                    self._graph,
+                    self._base,
+                    self._goal,
+                    bound=self._report_bound,
+                    max_expansions=self._report_budget,
+                    with_paths=False,
+                    **self._limits,
+                )
             )
-        )
+        return self._report
+
+    @property
+    def feasibility_budget_exhausted(self) -> bool:
+        """The feasibility enumeration (if started) stopped on its budget."""
+        return self._feasibility is not None and self._feasibility.budget_exhausted
 
     def look_up(self, g: HSignature, cap: float) -> tuple[float | None, bool, float | None]:
         """``(required length or None, feasible, lower bound when the length is None)``
         for cable class ``g``; ``cap`` bounds the length (taut current cable plus the
-        candidate's length)."""
+        candidate's length).
+
+        A targeted search for ``g`` (:class:`TargetSearch`) answers first; the lazily
+        advanced enumeration (complete within ``L``) only when it finds nothing."""
+        found = next(
+            TargetSearch(
+                self._graph,
+                self._base,
+                self._goal,
+                g,
+                bound=max(self.length, cap),
+                max_expansions=self._budget,
+                with_paths=False,
+                **self._limits,
+            ),
+            None,
+        )
+        if found is not None:
+            return found.length, found.length < self.length, None
         req = self.feasibility.required(g, cap=self.length)
         if req is not None:
             return req, req < self.length, None
-        exact = self._report.required(g, cap=cap)
+        exact = self.report.required(g, cap=cap)
         if exact is not None:
             return exact, False, None
-        return None, False, max(self.length, self._report.lower_bound)
+        return None, False, max(self.length, self.report.lower_bound)
 
 
 def _result(
@@ -514,7 +562,7 @@ def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
     else:
         complete = not robot_it.budget_exhausted
     # A feasibility search that ran out of budget may have missed a feasible class.
-    complete = complete and not oracle.feasibility.budget_exhausted
+    complete = complete and not oracle.feasibility_budget_exhausted
     if not cands and complete:
         # Nothing within the bound: still report the shortest class, for the operator.
         first = next(
@@ -541,7 +589,7 @@ def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
         req = oracle.feasibility.required(concat(h_c, cp.h_signature), cap=length)
         if req is not None and req < length:
             thin_only.append(cp.h_signature)
-    if thin.budget_exhausted or oracle.feasibility.budget_exhausted:
+    if thin.budget_exhausted or oracle.feasibility_budget_exhausted:
         return result
     if not thin_only:
         return dataclasses.replace(result, proof="exhaustive")
@@ -618,19 +666,22 @@ def _in_class(
     r = problem.robot.radius
     for m in margins:
         try:
-            path = shortest_path_in_class(
-                problem.map,
-                r + m,
-                problem.start.xy,
-                problem.goal.xy,
-                h,
-                bound=2.0 * length + 4.0 * (r + m) + 1.0,
-                quad_segs=params.quad_segs,
-                max_expansions=params.max_expansions,
+            graph = visibility_graph(problem.map, r + m, min(params.quad_segs, _DRAW_QUAD_SEGS))
+            found = next(
+                TargetSearch(
+                    graph,
+                    problem.start.xy,
+                    problem.goal.xy,
+                    h,
+                    bound=2.0 * length + 4.0 * (r + m) + 1.0,
+                    max_expansions=params.max_expansions,
+                ),
+                None,
             )
-        except NoPath:
+        except NoPath:  # start or goal closer than r + m to an obstacle
             continue
-        return path, m
+        if found is not None:
+            return found.path, m
     return None
 
 
@@ -648,11 +699,13 @@ def _draw(
     h, length = result.h_signature, result.length or path_length(result.reference_path)
     path, kept = result.reference_path, 0.0
     if c > 0:
-        drawn = _in_class(problem, params, h, length, [c, c / 2.0])
+        drawn = _in_class(problem, params, h, length, [c])
         if drawn is not None:
             path, kept = drawn
     g = params.guide_margin
-    guide_drawn = _in_class(problem, params, h, length, [c + g, c + g / 2.0]) if g > 0 else None
+    guide_drawn = (
+        _in_class(problem, params, h, length, [kept + g, kept + g / 2.0]) if g > 0 else None
+    )
     guide = guide_drawn[0] if guide_drawn is not None else path
     r = problem.robot.radius
     field = clearance_field(problem.map)

@@ -61,9 +61,19 @@ __all__ = [
 METADATA_MEMBER = "tcfpp_metadata.json"
 """Name of the metadata member added to the stable-baselines3 zip."""
 
-STAGES = ("reference", "training", "planning", "done")
-"""Stages a train-and-plan run reports, in order: the reference path and its guide, DQN
-training, the choice of the plan (greedy rollouts and their tracking), finished."""
+STAGES = (
+    "reference",
+    "demonstrations",
+    "pretraining",
+    "evaluating",
+    "training",
+    "planning",
+    "done",
+)
+"""Stages a train-and-plan run reports, in order: the reference path and its guide; for the
+fast preset, the guide controller's demonstrations, the Q-network's pre-training on them
+and the check of the pre-trained policy; DQN training; the choice of the plan (greedy
+rollouts and their tracking); finished."""
 
 
 @dataclass(frozen=True)
@@ -256,6 +266,8 @@ def train_dqn(
     on_checkpoint: Callable[[Checkpoint], None] | None = None,
     max_checkpoint_buffer_bytes: int = 64 * 1024 * 1024,
     resume_from: Checkpoint | None = None,
+    before_learning: Callable[[Any], None] | None = None,
+    callbacks: Sequence[Any] = (),
 ) -> TrainedModel:
     """Train a DQN for ``problem`` guided by ``guide`` (paper §4.3).
 
@@ -284,6 +296,9 @@ def train_dqn(
         on_checkpoint: called with each saved checkpoint; it owns the files.
         max_checkpoint_buffer_bytes: the replay buffer is saved only up to this size [bytes].
         resume_from: a checkpoint of the same problem and parameters to continue.
+        before_learning: called with the new model before ``learn`` (the fast preset fills
+            its replay buffer and pre-trains it there).
+        callbacks: more stable-baselines3 callbacks, run after ours (e.g. an early stop).
 
     Raises:
         InvalidOption: ``seed``, ``progress_interval_s`` or ``keep_snapshots`` out of range.
@@ -340,30 +355,33 @@ def train_dqn(
             elapsed_s=stats.elapsed_s,
         )
 
-    callbacks: list[BaseCallback] = [stats]
+    if before_learning is not None and resume_from is None:
+        before_learning(model)  # a resumed model has had it (its weights and buffer say so)
+    cbs: list[BaseCallback] = [stats]
     eval_env = make_env() if eval_interval else None
     snaps = None
     if eval_env is not None and eval_interval:
         snaps = GreedySnapshots(eval_env, eval_interval, total, keep_snapshots)
-        callbacks.append(snaps)
+        cbs.append(snaps)
     if progress is not None:
         report = progress
-        callbacks.append(ReportProgress(lambda: report(snapshot()), progress_interval_s))
+        cbs.append(ReportProgress(lambda: report(snapshot()), progress_interval_s))
     stop = StopOnRequest(should_stop, progress_interval_s) if should_stop is not None else None
     if stop is not None:
-        callbacks.append(stop)
+        cbs.append(stop)
     if checkpoint_dir is not None and on_checkpoint is not None and checkpoint_interval_s > 0:
         from tcfpp_core.learning.callbacks import SaveCheckpoints
 
-        callbacks.append(
+        cbs.append(
             SaveCheckpoints(
                 checkpoint_dir, checkpoint_interval_s, on_checkpoint, max_checkpoint_buffer_bytes
             )
         )
+    cbs.extend(callbacks)
     # Resuming: SB3 counts the budget on top of the steps done (reset_num_timesteps=False).
     model.learn(
         total_timesteps=max(0, total - done_before),
-        callback=CallbackList(callbacks),
+        callback=CallbackList(cbs),
         progress_bar=False,
         reset_num_timesteps=resume_from is None,
     )
