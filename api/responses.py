@@ -20,6 +20,7 @@ __all__ = [
     "EvaluationOut",
     "FallbackOut",
     "FieldErrorOut",
+    "GuideTrackingOut",
     "HealthOut",
     "JobErrorOut",
     "JobResultOut",
@@ -332,6 +333,10 @@ class TrainingParamsOut(_Out):
     exploration_initial_eps: float = Field(description="initial ε")
     exploration_final_eps: float = Field(description="final ε")
     net_arch: list[int] = Field(description="hidden layer widths of the Q-network")
+    fourier_octaves: int | None = Field(
+        default=None, description="Fourier-feature octaves of the observation (0: none)"
+    )
+    preset: str | None = Field(default=None, description="the preset the defaults came from")
     train_freq: int = Field(description="environment steps per gradient update round")
     gradient_steps: int = Field(description="gradient steps per round")
     max_grad_norm: float = Field(description="gradient clipping norm")
@@ -386,6 +391,16 @@ class FallbackOut(_Out):
     metrics: TrackedMetricsOut = Field(description="its tracked metrics")
 
 
+class GuideTrackingOut(_Out):
+    """The guide tracked like the plan: what driving it without learning gives."""
+
+    reached_goal: bool = Field(description="tracking the guide reaches the goal")
+    metrics: TrackedMetricsOut = Field(description="its tracked metrics")
+    plan_no_worse: bool = Field(
+        description="the plan reaches the goal with N_co and N_cr at most the guide's"
+    )
+
+
 class PlanOut(_Out):
     """A learned plan: the planned path and what tracking it gives."""
 
@@ -404,6 +419,9 @@ class PlanOut(_Out):
     reference_h_signature: HSignatureOut = Field(description="its class")
     training_path: PathOut = Field(description="the path the reward followed [m]")
     guide_path: PathOut = Field(description="the guide: the reference class with room [m]")
+    guide_tracking: GuideTrackingOut | None = Field(
+        default=None, description="the guide tracked the same way, for comparison"
+    )
     training: TrainingProgressOut | None = Field(
         default=None, description="the last training progress (absent for a replay)"
     )

@@ -419,6 +419,10 @@ class TrainingJobOut(_Out):
     finished_at: str | None = Field(description="when it ended")
     attempts: int = Field(description="attempts begun (a worker lost mid-run adds one)")
     redeliveries: int = Field(description="times its message was delivered again")
+    handbacks: int | None = Field(
+        default=None,
+        description="times a stopping worker gave it back to the queue (not counted as attempts)",
+    )
     cancel_requested: bool = Field(description="a cancel was asked for")
     heartbeat_at: str | None = Field(
         default=None, description="the running attempt's last heartbeat (ISO 8601, UTC)"

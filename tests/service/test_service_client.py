@@ -137,6 +137,8 @@ def test_the_generated_client_plans_and_reports_typed_errors(generated: Any, bas
     assert isinstance(answer.cable, models.CableAnswerOut)
     assert answer.cable.required_length == pytest.approx(expected["cable"]["required_length"])
     assert all(isinstance(c, models.CandidateOut) for c in answer.candidates)
+    # every field of the answer is in the document (none left to additional_properties)
+    assert answer.additional_properties == {} and answer.cable.additional_properties == {}
 
     bad = load_map_dict("dots-1")
     bad["cable"]["length"] = -1.0
@@ -175,7 +177,10 @@ def test_the_generated_client_submits_a_job_and_reads_its_typed_result(
     assert job.status == "succeeded", job.to_dict()
     assert isinstance(job.result, models.JobResultOut)
     assert isinstance(job.progress, models.TrainingProgressOut)
-    assert job.progress.timesteps == 3000
+    # the default preset may stop early once its greedy policy reaches the goal
+    assert 0 < job.progress.timesteps <= 3000 and job.progress.stage == "done"
+    for part in (job, job.result, job.result.metrics, job.progress, job.training):
+        assert part.additional_properties == {}, (type(part).__name__, part.additional_properties)
     assert len(job.result.planned_path) >= 2 and job.result.planned_path[0] == [1.0, 2.0]
 
     policy = _mod("api.policies.get_policy").sync(policy_id=job.result.policy_id, client=client)
