@@ -109,7 +109,7 @@ class MapSummaryOut(_Out):
     id: str | None = Field(
         default=None, description="a stored map's id (m-...), for map_id and GET /v1/maps/{id}"
     )
-    created_at: float | None = Field(default=None, description="when it was stored [Unix s]")
+    created_at: str | None = Field(default=None, description="when it was stored (ISO 8601, UTC)")
     obstacles: int | None = Field(default=None, description="number of obstacles")
     frame_id: str | None = Field(default=None, description="the map's frame")
     source: str | None = Field(

@@ -218,7 +218,7 @@ class StoredMapOut(BaseModel):
 
     id: str = Field(description="the map's id (m-..., content-addressed)")
     name: str = Field(description="the name it was imported under")
-    created_at: float = Field(description="when it was stored [Unix time, s]")
+    created_at: str = Field(description="when it was stored (ISO 8601, UTC)")
     created: bool | None = Field(
         default=None, description="POST only: false when the same map was stored already"
     )

@@ -22,7 +22,14 @@ from tcfpp_core._types import Polyline
 from tcfpp_core.exceptions import InvalidOption
 from tcfpp_core.problem import Problem
 from tcfpp_core.sim.paths import path_from_document
-from tcfpp_core.viz import IMAGE_FORMATS, RenderOptions, TraceView, render_image, trace_from_dict
+from tcfpp_core.viz import (
+    IMAGE_FORMATS,
+    RenderOptions,
+    TraceView,
+    render_image,
+    render_map_image,
+    trace_from_dict,
+)
 
 __all__ = [
     "IMAGE_FORMATS",
@@ -31,6 +38,7 @@ __all__ = [
     "map_picture",
     "reference_path_picture",
     "rollout_picture",
+    "stored_map_picture",
 ]
 
 
@@ -70,6 +78,19 @@ def map_picture(name: str, fmt: str) -> bytes:
     _check(fmt)
     data = planning.get_map(name)
     return _draw(parse_problem(data, max_obstacles=10**6), [], fmt)
+
+
+def stored_map_picture(ctx: ServiceContext, *, tenant: str, map_id: str, fmt: str) -> bytes:
+    """``GET /v1/maps/{map_id}`` of an imported map as a picture: its walls, obstacles,
+    ids and rays (it has no robot, cable or goal); ``NotFound`` (field ``map_id``)."""
+    from tcfpp_core.problem import map_from_dict
+
+    _check(fmt)
+    rec = ctx.maps.get(map_id, tenant)
+    wmap = map_from_dict(rec.doc["map"], max_obstacles=10**6)
+    title = f"{rec.name or rec.id} ({len(wmap.obstacles)} obstacles)"
+    with CPU_SLOT:
+        return render_map_image(wmap, title=title, options=RenderOptions(), fmt=fmt)
 
 
 def reference_path_picture(

@@ -59,12 +59,15 @@ def get_map(
     format: Literal["json", "png", "svg"] | None = FormatQuery,
 ) -> Any:
     """A bundled problem by name, ready for ``POST /v1/reference-paths``, or a stored map
-    by id (``m-...``); or a bundled map's picture (``Accept: image/png``,
-    ``image/svg+xml`` or ``?format=png|svg``); 404 if unknown."""
+    by id (``m-...``); or its picture (``Accept: image/png``, ``image/svg+xml`` or
+    ``?format=png|svg``); 404 if unknown."""
+    fmt = wanted_picture(request, format)
     if name.startswith("m-"):
+        if fmt is not None:
+            picture = pictures.stored_map_picture(ctx, tenant=tenant, map_id=name, fmt=fmt)
+            return image_response(picture, fmt)
         return map_service.get_stored(ctx, tenant=tenant, map_id=name)
     try:
-        fmt = wanted_picture(request, format)
         if fmt is not None:
             return image_response(pictures.map_picture(name, fmt), fmt)
         return planning.get_map(name)

@@ -9,6 +9,7 @@ from tcfpp_core.viz.render import (
     RenderOptions,
     TraceView,
     render_image,
+    render_map_image,
     render_png,
     trace_from_dict,
 )
@@ -18,6 +19,7 @@ __all__ = [
     "RenderOptions",
     "TraceView",
     "render_image",
+    "render_map_image",
     "render_png",
     "trace_from_dict",
 ]

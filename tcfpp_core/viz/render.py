@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 
 from tcfpp_core._types import Point, Polyline
 from tcfpp_core.exceptions import InvalidOption, InvalidPath
-from tcfpp_core.problem import Pose, Problem, Rectangle
+from tcfpp_core.problem import Pose, Problem, Rectangle, WorldMap
 
 if TYPE_CHECKING:  # pragma: no cover - annotations only; matplotlib is imported lazily
     from matplotlib.artist import Artist
@@ -36,6 +36,7 @@ __all__ = [
     "RenderOptions",
     "TraceView",
     "render_image",
+    "render_map_image",
     "render_png",
     "trace_from_dict",
 ]
@@ -303,6 +304,29 @@ def render_image(
     return _legend_and_save(fig, ax, handles, fs, fmt, options.dpi)
 
 
+def render_map_image(
+    wmap: WorldMap, *, title: str, options: RenderOptions = RenderOptions(), fmt: str = "png"
+) -> bytes:
+    """A map alone (no robot, cable or goal: an imported map), as :func:`render_image`
+    draws its map, in ``fmt`` (``"png"`` or ``"svg"``).
+
+    Raises:
+        InvalidOption: an unknown ``fmt`` (field ``format``).
+    """
+    from matplotlib.lines import Line2D
+
+    if fmt not in IMAGE_FORMATS:
+        raise InvalidOption(f"must be one of {sorted(IMAGE_FORMATS)}, got {fmt!r}", "format")
+    fig, ax = _new_figure(options)
+    fs = _font_size(options)
+    _draw_world(ax, wmap, options.rays, fs)
+    _frame_world(ax, wmap, options.title or title, fs)
+    handles: list[Artist] = []
+    if options.rays and wmap.obstacles:
+        handles.append(Line2D([], [], color="tab:cyan", ls="--", lw=0.8, label="h-signature rays"))
+    return _legend_and_save(fig, ax, handles, fs, fmt, options.dpi)
+
+
 def _new_figure(o: RenderOptions) -> tuple[Figure, Axes]:
     """A figure of exactly ``o.width`` x ``o.height`` pixels on an Agg canvas, one axes."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -319,15 +343,24 @@ def _font_size(o: RenderOptions) -> float:
 
 
 def _draw_map(ax: Axes, problem: Problem, rays: bool, fs: float) -> None:
+    """The problem's map: :func:`_draw_world`."""
+    _draw_world(ax, problem.map, rays, fs)
+
+
+def _draw_world(ax: Axes, wmap: WorldMap, rays: bool, fs: float) -> None:
     """The map edges (walls), the obstacles and, if ``rays``, their rays and 1-based ids."""
     from matplotlib.patches import Patch
     from matplotlib.patches import Polygon as MplPolygon
     from matplotlib.patches import Rectangle as MplRectangle
     from matplotlib.patheffects import withStroke
 
-    w, h = problem.map.width, problem.map.height
+    w, h = wmap.width, wmap.height
     ax.add_patch(MplRectangle((0, 0), w, h, fill=False, lw=2.0, ec="black", zorder=5))
-    for k, (ob, anchor) in enumerate(zip(problem.map.obstacles, problem.map.anchors, strict=True)):
+    if wmap.boundary:  # an imported map's outer wall, inside the world box
+        wall = MplPolygon(wmap.boundary, closed=True, fill=False, lw=1.6, ec="black")
+        wall.set_zorder(5)
+        ax.add_patch(wall)
+    for k, (ob, anchor) in enumerate(zip(wmap.obstacles, wmap.anchors, strict=True)):
         patch: Patch
         if isinstance(ob, Rectangle):
             patch = MplRectangle(
@@ -487,8 +520,16 @@ def _draw_snapshots(ax: Axes, trace: TraceView, r: float, k: int) -> list[Artist
 
 
 def _frame_axes(ax: Axes, problem: Problem, title: str | None, fs: float) -> None:
+    """:func:`_frame_world` of the problem's map; the default title names the problem."""
+    if title is None:
+        name = problem.name or "problem"
+        title = f"{name} (Scenario {problem.scenario}, cable {problem.cable.length:g} m)"
+    _frame_world(ax, problem.map, title, fs)
+
+
+def _frame_world(ax: Axes, wmap: WorldMap, title: str, fs: float) -> None:
     """Limits (the map with a 2 % border), equal aspect, labels [m], grid and title."""
-    w, h = problem.map.width, problem.map.height
+    w, h = wmap.width, wmap.height
     ax.set_xlim(-0.02 * w, 1.02 * w)
     ax.set_ylim(-0.02 * h, 1.02 * h)
     ax.set_aspect("equal")
@@ -496,9 +537,6 @@ def _frame_axes(ax: Axes, problem: Problem, title: str | None, fs: float) -> Non
     ax.set_ylabel("y [m]", fontsize=fs)
     ax.tick_params(labelsize=fs * 0.9)
     ax.grid(alpha=0.2)
-    if title is None:
-        name = problem.name or "problem"
-        title = f"{name} (Scenario {problem.scenario}, cable {problem.cable.length:g} m)"
     ax.set_title(title, fontsize=fs * 1.1)
 
 

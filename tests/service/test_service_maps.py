@@ -6,6 +6,7 @@ against anything the server computed.
 
 from __future__ import annotations
 
+import io
 import itertools
 import math
 import socket
@@ -14,6 +15,7 @@ from pathlib import Path
 import httpx
 import numpy as np
 import pytest
+from PIL import Image
 from scipy import ndimage
 from test_service_serve import _serve, _stop
 
@@ -83,6 +85,20 @@ def test_post_a_map_then_plan_evaluate_and_list_by_map_id(tmp_path: Path) -> Non
                 (map_id, "sandbox", 9)
             ]
             assert c.get(f"/v1/maps/{map_id}").json()["map"] == stored["map"]
+            # its picture, and a plan on it as a picture: PNGs with the obstacles' grey fill
+            for url, call in (
+                (f"/v1/maps/{map_id}?format=png", lambda u: c.get(u)),
+                (
+                    "/v1/reference-paths?format=png",
+                    lambda u: c.post(u, json=_problem_fields(map_id=map_id)),
+                ),
+            ):
+                pic = call(url)
+                assert pic.status_code == 200 and pic.headers["content-type"] == "image/png", url
+                rgb = np.asarray(Image.open(io.BytesIO(pic.content)).convert("RGB")).astype(int)
+                assert rgb.shape == (800, 800, 3)
+                assert (np.abs(rgb - 115) <= 6).all(axis=2).sum() > 200, url
+            assert c.get("/v1/maps/m-nope?format=png").status_code == 404
 
             r = c.post("/v1/reference-paths", json=_problem_fields(map_id=map_id))
             assert r.status_code == 200, r.text
