@@ -21,7 +21,7 @@ from typing import Any
 import pytest
 import redis
 import schemathesis
-from hypothesis import HealthCheck, Phase, settings
+from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 from schemathesis.checks import not_a_server_error
 from schemathesis.specs.openapi.checks import (
@@ -142,9 +142,6 @@ _nodes = st.one_of(st.none(), st.lists(_point, min_size=2, max_size=1200))
     deadline=None,
     suppress_health_check=list(HealthCheck),
     derandomize=True,
-    # generated bodies only: the document's examples (bundled maps) cannot take the
-    # extra strategies, and the first test runs them
-    phases=[Phase.generate],
 )
 def test_large_generated_problems_never_get_a_server_error(
     case: Any, obstacles: list[Any], nodes: list[Any] | None
