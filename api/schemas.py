@@ -13,6 +13,7 @@ from pydantic import BaseModel, ConfigDict, Field, Strict
 from api.responses import (
     JobErrorOut,
     JobResultOut,
+    ReferenceAnswerBase,
     ReferencePathOut,
     TrainingParamsOut,
     TrainingProgressOut,
@@ -217,7 +218,7 @@ class StoredMapOut(BaseModel):
 
     id: str = Field(description="the map's id (m-..., content-addressed)")
     name: str = Field(description="the name it was imported under")
-    created_at: float = Field(description="when it was stored [Unix time, s]")
+    created_at: str = Field(description="when it was stored (ISO 8601, UTC)")
     created: bool | None = Field(
         default=None, description="POST only: false when the same map was stored already"
     )
@@ -418,6 +419,10 @@ class TrainingJobOut(_Out):
     finished_at: str | None = Field(description="when it ended")
     attempts: int = Field(description="attempts begun (a worker lost mid-run adds one)")
     redeliveries: int = Field(description="times its message was delivered again")
+    handbacks: int | None = Field(
+        default=None,
+        description="times a stopping worker gave it back to the queue (not counted as attempts)",
+    )
     cancel_requested: bool = Field(description="a cancel was asked for")
     heartbeat_at: str | None = Field(
         default=None, description="the running attempt's last heartbeat (ISO 8601, UTC)"
@@ -535,7 +540,7 @@ class HistoryRowOut(_Out):
     shape: str = Field(description="where the cable's shape came from")
 
 
-class LegPlanOut(ReferencePathOut):
+class LegPlanOut(ReferenceAnswerBase):
     """A mission leg's plan: the reference-path answer for the leg, its goal, its guide
     and, when refused, the unwinding advice."""
 
