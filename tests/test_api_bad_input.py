@@ -170,7 +170,10 @@ BAD_TRAINING = [
 
 @pytest.mark.parametrize(("training", "field"), BAD_TRAINING, ids=[f for _, f in BAD_TRAINING])
 def test_bad_training_options(client: TestClient, training: dict, field: str) -> None:
-    body = {"problem": PROBLEM, "training": {"total_timesteps": 1000, **training}}
+    body = {
+        "problem": PROBLEM,
+        "training": {"total_timesteps": 1000, "learning_starts": 100, **training},
+    }
     _check(client.post("/v1/training-jobs", json=body), 422, field)
 
 
