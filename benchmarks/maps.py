@@ -17,6 +17,7 @@ Usage::
 
     .venv/bin/python benchmarks/maps.py
     .venv/bin/python benchmarks/maps.py --repeats 10 --cold-runs 5
+    .venv/bin/python benchmarks/maps.py --figure docs/img/real-map-sandbox.png
 
 Wall-clock figures depend on the machine's load; run it alone when you can.
 """
@@ -147,6 +148,30 @@ def bench_bundled(repeats: int, reference_ms: float) -> None:
     )
 
 
+def draw_sandbox(out: Path) -> None:
+    """The imported sandbox (grid frame), its reference path and guide to one goal."""
+    from tcfpp_core.viz.render import RenderOptions, render_png
+
+    text, image = _read(SANDBOX)
+    map_obj = import_map_server(text, image).map
+    problem = _problem(SANDBOX, map_obj, (0.55, 0.55))
+    result = compute_reference_path(problem)
+    assert result.reference_path is not None and result.guide is not None
+    render_png(
+        problem,
+        out,
+        path=result.reference_path,
+        paths=[("guide", result.guide)],
+        options=RenderOptions(
+            title="tb3_sandbox imported (grid frame: map frame + (10, 10) m); r = 0.15 m, "
+            "clearance 0.1 m",
+            width=900,
+            height=900,
+        ),
+    )
+    print(f"wrote {out}")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeats", type=int, default=5, help="warm runs per goal")
@@ -155,7 +180,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--bundled-reference-ms", type=float, default=1.7, help="today's bundled warm p50 [ms]"
     )
+    ap.add_argument("--figure", type=Path, help="only draw the sandbox example here (PNG)")
     args = ap.parse_args(argv)
+    if args.figure:
+        draw_sandbox(args.figure)
+        return 0
     bench_map("warehouse", WAREHOUSE, args.repeats, args.cold_runs)
     bench_map("sandbox", SANDBOX, args.repeats, args.cold_runs)
     bench_bundled(args.bundled_repeats, args.bundled_reference_ms)

@@ -293,6 +293,13 @@ def _draw_map(ax: Axes, problem: Problem, rays: bool, fs: float) -> None:
 
     w, h = problem.map.width, problem.map.height
     ax.add_patch(MplRectangle((0, 0), w, h, fill=False, lw=2.0, ec="black", zorder=5))
+    for piece in problem.map.wall_pieces:  # beyond the free-space boundary: wall
+        coords = list(piece.exterior.coords)
+        ax.add_patch(MplPolygon(coords, closed=True, fc="0.7", ec="none", zorder=2))
+    if problem.map.boundary is not None:
+        ax.add_patch(
+            MplPolygon(problem.map.boundary, closed=True, fill=False, ec="0.15", lw=1.0, zorder=3)
+        )
     for k, (ob, anchor) in enumerate(zip(problem.map.obstacles, problem.map.anchors, strict=True)):
         patch: Patch
         if isinstance(ob, Rectangle):
@@ -453,10 +460,15 @@ def _draw_snapshots(ax: Axes, trace: TraceView, r: float, k: int) -> list[Artist
 
 
 def _frame_axes(ax: Axes, problem: Problem, title: str | None, fs: float) -> None:
-    """Limits (the map with a 2 % border), equal aspect, labels [m], grid and title."""
+    """Limits (the map, or its free-space boundary if any, with a 2 % border), equal
+    aspect, labels [m], grid and title."""
     w, h = problem.map.width, problem.map.height
-    ax.set_xlim(-0.02 * w, 1.02 * w)
-    ax.set_ylim(-0.02 * h, 1.02 * h)
+    x0, y0, x1, y1 = 0.0, 0.0, w, h
+    if problem.map.boundary_shape is not None:
+        x0, y0, x1, y1 = problem.map.boundary_shape.bounds
+    dx, dy = 0.02 * (x1 - x0), 0.02 * (y1 - y0)
+    ax.set_xlim(x0 - dx, x1 + dx)
+    ax.set_ylim(y0 - dy, y1 + dy)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]", fontsize=fs)
     ax.set_ylabel("y [m]", fontsize=fs)
