@@ -10,7 +10,10 @@ __all__ = [
     "Conflict",
     "IdempotencyMismatch",
     "NotFound",
+    "Overloaded",
     "QueueFull",
+    "QuotaExceeded",
+    "RateLimited",
     "ServiceError",
     "Unavailable",
 ]
@@ -52,3 +55,33 @@ class QueueFull(ServiceError):
 
 class Unavailable(ServiceError):
     """A backing service (Redis, the broker) does not answer."""
+
+
+class Overloaded(Unavailable):
+    """The planning lanes are full; retry after ``retry_after_s`` seconds (503)."""
+
+    def __init__(self, message: str, retry_after_s: int) -> None:
+        super().__init__(message, None)
+        self.retry_after_s = retry_after_s
+
+
+class RateLimited(ServiceError):
+    """The tenant sends faster than its rate limit, or holds its share of a lane (429)."""
+
+    def __init__(self, message: str, retry_after_s: int) -> None:
+        super().__init__(message, None)
+        self.retry_after_s = retry_after_s
+
+
+class QuotaExceeded(ServiceError):
+    """Storing this would take the tenant past its policy storage quota.
+
+    Args:
+        used_bytes: what the tenant stores now [bytes].
+        quota_bytes: the quota [bytes].
+    """
+
+    def __init__(self, message: str, *, used_bytes: int, quota_bytes: int) -> None:
+        super().__init__(message, "policy_quota_bytes")
+        self.used_bytes = used_bytes
+        self.quota_bytes = quota_bytes

@@ -20,12 +20,14 @@ from services.job_store import JOB_STATES, JobRecord
 from services.planning import parse_problem, reference_path_result
 from tcfpp_core.exceptions import InfeasibleGoal, InvalidOption
 from tcfpp_core.learning.params import DQNParams
+from tcfpp_core.learning.presets import DEFAULT_PRESET, preset_params
 
 __all__ = [
     "body_hash",
     "cancel_job",
     "decode_page_token",
     "encode_page_token",
+    "estimated_policy_bytes",
     "get_job",
     "job_view",
     "list_jobs",
@@ -50,7 +52,8 @@ def _key_hash(key: str) -> str:
 
 
 def validate_training(ctx: ServiceContext, training: dict[str, Any]) -> tuple[DQNParams, int]:
-    """The DQN parameters and seed of a request, within the service's limits.
+    """The DQN parameters (the preset's, ``training.preset``, with the request's
+    overrides) and seed of a request, within the service's limits.
 
     Raises:
         InvalidOption: naming ``training.<field>``.
@@ -62,7 +65,8 @@ def validate_training(ctx: ServiceContext, training: dict[str, Any]) -> tuple[DQ
     seed = training.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
         raise InvalidOption("must be an integer in [0, 2**32)", "training.seed")
-    params = DQNParams.from_dict(training, ignore={"seed"})
+    options = {k: v for k, v in training.items() if k != "preset"}
+    params = preset_params(training.get("preset", DEFAULT_PRESET), options, ignore=("seed",)).dqn
     if params.total_timesteps > s.max_timesteps:
         raise InvalidOption(
             f"at most {s.max_timesteps} timesteps are accepted by this service",
@@ -73,7 +77,34 @@ def validate_training(ctx: ServiceContext, training: dict[str, Any]) -> tuple[DQ
     for i, w in enumerate(params.net_arch):
         if w > s.max_net_width:
             raise InvalidOption(f"at most {s.max_net_width} units", f"training.net_arch[{i}]")
+    n_params = params.q_network_parameters()
+    if n_params > s.max_network_params:
+        raise InvalidOption(
+            f"this network has {n_params} parameters; at most {s.max_network_params} "
+            "are accepted by this service",
+            "training.net_arch",
+        )
+    if params.batch_size > s.max_batch_size:
+        raise InvalidOption(f"at most {s.max_batch_size}", "training.batch_size")
+    if params.gradient_steps > s.max_gradient_steps:
+        raise InvalidOption(f"at most {s.max_gradient_steps}", "training.gradient_steps")
+    for name in ("learning_starts", "train_freq"):
+        if getattr(params, name) > params.total_timesteps:
+            raise InvalidOption("must not exceed training.total_timesteps", f"training.{name}")
+    updates = params.gradient_updates()
+    if updates > s.max_gradient_updates:
+        raise InvalidOption(
+            f"these settings make {updates} gradient steps; at most "
+            f"{s.max_gradient_updates} are accepted (raise train_freq or lower it)",
+            "training.gradient_steps",
+        )
     return params, seed
+
+
+def estimated_policy_bytes(params: DQNParams) -> int:
+    """Upper estimate of a trained policy's zip [bytes]: the online and target networks and
+    Adam's two moments in float32, plus the zip's fixed part."""
+    return 16 * params.q_network_parameters() + 64 * 1024
 
 
 def submit_job(
@@ -114,6 +145,9 @@ def submit_job(
         where="problem",
     )
     params, seed = validate_training(ctx, dict(body.get("training") or {}))
+    ctx.policies.check_quota(
+        tenant, estimated_policy_bytes(params), ctx.settings.policy_quota_bytes
+    )
     ref = reference_path_result(problem)
     if not ref.feasible or ref.reference_path is None:
         raise InfeasibleGoal(
@@ -223,6 +257,7 @@ def job_view(rec: JobRecord, *, include_problem: bool = False) -> dict[str, Any]
         "finished_at": _iso(rec.finished_at),
         "attempts": rec.attempts,
         "redeliveries": rec.redeliveries,
+        "handbacks": rec.handbacks,
         "cancel_requested": rec.cancel_requested,
         "heartbeat_at": _iso(rec.heartbeat_at),
         "time_limit_s": rec.time_limit_s,

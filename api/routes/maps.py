@@ -9,22 +9,30 @@ id; a problem then names it with ``map_id``.
 from __future__ import annotations
 
 import json
-from typing import Any
+from typing import Any, Literal
 
 from fastapi import APIRouter, Path, Query, Request, Response
 from starlette.concurrency import run_in_threadpool
 
 from api.deps import Ctx, Tenant
 from api.errors import ApiError
+from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
+from api.responses import MapSummaryOut, StoredMapOut
+from api.schemas import ProblemOut
 from services import maps as map_service
-from services import planning
+from services import pictures, planning
 from services.errors import NotFound
 from tcfpp_core.exceptions import InvalidOption, InvalidProblem
 
 router = APIRouter(prefix="/v1/maps", tags=["maps"])
 
 
-@router.get("", summary="List the bundled maps and the tenant's imported maps")
+@router.get(
+    "",
+    response_model=list[MapSummaryOut | StoredMapOut],
+    operation_id="list_maps",
+    summary="List the bundled maps and the tenant's imported maps",
+)
 def list_maps(ctx: Ctx, tenant: Tenant) -> list[dict[str, Any]]:
     """Every bundled problem (name, family, scenario, description), then every stored map
     of the caller (``id``, ``name``, obstacles, ``"stored": true``)."""
@@ -32,12 +40,32 @@ def list_maps(ctx: Ctx, tenant: Tenant) -> list[dict[str, Any]]:
     return planning.list_maps() + stored
 
 
-@router.get("/{name}", summary="One bundled map as a problem, or one stored map")
-def get_map(ctx: Ctx, tenant: Tenant, name: str = Path(max_length=100)) -> dict[str, Any]:
-    """A bundled problem by name, or a stored map by id (``m-...``); 404 if unknown."""
+@router.get(
+    "/{name}",
+    response_model=ProblemOut | dict[str, Any],
+    response_model_exclude_unset=True,
+    responses={200: {"content": IMAGE_CONTENT}},
+    operation_id="get_map",
+    summary="One bundled map as a problem, or one stored map",
+)
+def get_map(
+    request: Request,
+    ctx: Ctx,
+    tenant: Tenant,
+    name: str = Path(
+        max_length=100, description="a bundled map's name, or a stored map's id (m-...)"
+    ),
+    format: Literal["json", "png", "svg"] | None = FormatQuery,
+) -> Any:
+    """The bundled problem JSON, ready for ``POST /v1/reference-paths``, or its picture
+    (``Accept: image/png``, ``image/svg+xml`` or ``?format=png|svg``); a stored map (its
+    ``map`` and obstacles) by id; 404 for an unknown name."""
     if name.startswith("m-"):
         return map_service.get_stored(ctx, tenant=tenant, map_id=name)
     try:
+        fmt = wanted_picture(request, format)
+        if fmt is not None:
+            return image_response(pictures.map_picture(name, fmt), fmt)
         return planning.get_map(name)
     except InvalidOption as exc:
         raise NotFound(exc.message, "name") from None
@@ -56,6 +84,7 @@ async def _read_upload(form: Any, part: str) -> bytes:
 @router.post(
     "",
     status_code=201,
+    operation_id="import_map",
     summary="Import a map (map_server YAML + PGM, OccupancyGrid or GeoJSON)",
     openapi_extra={
         "requestBody": {

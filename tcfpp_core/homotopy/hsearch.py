@@ -31,6 +31,7 @@ from __future__ import annotations
 import heapq
 import itertools
 import math
+import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import TypeAlias
@@ -38,7 +39,7 @@ from typing import TypeAlias
 import numpy as np
 
 from tcfpp_core._types import HSignature, Point, Polyline
-from tcfpp_core.exceptions import NoPath
+from tcfpp_core.exceptions import NoPath, TooComplex
 from tcfpp_core.homotopy.signature import concat_words, invert, segment_words
 from tcfpp_core.homotopy.visibility import (
     DEFAULT_QUAD_SEGS,
@@ -52,6 +53,7 @@ from tcfpp_core.problem import WorldMap
 __all__ = [
     "DEFAULT_MAX_EXPANSIONS",
     "DEFAULT_MAX_EXTRA",
+    "STATE_BYTES",
     "Adjacency",
     "ClassEnumerator",
     "ClassPath",
@@ -67,6 +69,16 @@ DEFAULT_MAX_EXPANSIONS = 100_000
 
 DEFAULT_MAX_EXTRA = 8
 """Letters a partial word may exceed the target by in :func:`h_augmented_shortest_path`."""
+
+STATE_BYTES = 360
+"""Estimated bytes [B] held by one pushed search state beyond its word (a heap entry of
+seven fields, its floats, direction and back-pointer tuples, its closed-set key); each
+letter of the state's word adds 8 more. The memory budget counts pushes at this price:
+CPython frees popped entries only when no child points back at them, so the count is a
+close upper bound of what the search holds."""
+
+_DEADLINE_EVERY = 256
+"""Expansions between two looks at the clock (a look costs about as much as one)."""
 
 _TAUT_TOL = 1e-9
 
@@ -121,6 +133,16 @@ class ClassEnumerator(Iterator[ClassPath]):
         bound: longest path of interest [m].
         max_expansions: search budget.
         with_paths: build each class's path (``False``: lengths only, ``path == ()``).
+        max_bytes: memory budget [B] of the search's states (:data:`STATE_BYTES` per
+            pushed state plus 8 per letter of its word); ``None``: unbounded.
+        deadline: ``time.monotonic()`` value past which the search stops; ``None``: none.
+
+    Raises:
+        TooComplex: from ``next()``, when the memory budget or the deadline is hit
+            (``limit`` is ``"max_search_bytes"`` or ``"deadline_s"``). Unlike the
+            expansion budget, which ends the enumeration (``budget_exhausted``), these
+            abort the whole computation: an answer past them would come too late or not
+            at all.
 
     Attributes:
         expansions: states expanded so far.
@@ -138,6 +160,8 @@ class ClassEnumerator(Iterator[ClassPath]):
         bound: float = math.inf,
         max_expansions: int = DEFAULT_MAX_EXPANSIONS,
         with_paths: bool = True,
+        max_bytes: int | None = None,
+        deadline: float | None = None,
     ) -> None:
         ts = graph.terminal(start)
         if ts is None:
@@ -155,6 +179,9 @@ class ClassEnumerator(Iterator[ClassPath]):
         self.expansions = 0
         self.budget_exhausted = False
         self.with_paths = with_paths
+        self.max_bytes = math.inf if max_bytes is None else int(max_bytes)
+        self.deadline = math.inf if deadline is None else float(deadline)
+        self.state_bytes = 0
         self._legs = math.dist(ts.point, ts.entry) + math.dist(tg.entry, tg.point)
         self._start = ts
         self._goal = tg
@@ -237,11 +264,28 @@ class ClassEnumerator(Iterator[ClassPath]):
         t_node = self._t
         push, pop = heapq.heappush, heapq.heappop
         tol = _TAUT_TOL
+        max_bytes = self.max_bytes
+        deadline = self.deadline
+        mem = self.state_bytes
         while heap:
             if self.expansions >= self.max_expansions:
                 self.budget_exhausted = True
                 heap.clear()
                 break
+            if mem > max_bytes:
+                self._abort()
+                raise TooComplex(
+                    f"the search would hold more than {max_bytes} bytes of states "
+                    f"(after {self.expansions} expansions; limit max_search_bytes)",
+                    limit="max_search_bytes",
+                )
+            if self.expansions % _DEADLINE_EVERY == 0 and time.monotonic() > deadline:
+                self._abort()
+                raise TooComplex(
+                    f"the planning deadline passed (after {self.expansions} expansions "
+                    "of this enumeration; limit deadline_s)",
+                    limit="deadline_s",
+                )
             _f, g, _, node, h, din, parent = pop(heap)
             key = (node, h)
             if key in closed:
@@ -273,7 +317,9 @@ class ClassEnumerator(Iterator[ClassPath]):
                 if (v, h2) in closed:
                     continue
                 self._counter += 1
+                mem += STATE_BYTES + 8 * len(h2)
                 push(heap, (f2, g2, self._counter, v, h2, (dx, dy), record))
+            self.state_bytes = mem
             if node == t_node:
                 length = g + self._legs
                 if not self.with_paths:
@@ -285,6 +331,11 @@ class ClassEnumerator(Iterator[ClassPath]):
                     pts.append(self._goal.point)
                 return ClassPath(concat_words(h, self._tail), tuple(pts), length)
         raise StopIteration
+
+    def _abort(self) -> None:
+        """Free the states at once (the caller may hold the enumerator a while longer)."""
+        self._heap.clear()
+        self._closed.clear()
 
 
 class TargetSearch(ClassEnumerator):
@@ -312,9 +363,18 @@ class TargetSearch(ClassEnumerator):
         bound: float = math.inf,
         max_expansions: int = DEFAULT_MAX_EXPANSIONS,
         with_paths: bool = True,
+        max_bytes: int | None = None,
+        deadline: float | None = None,
     ) -> None:
         super().__init__(
-            graph, start, goal, bound=bound, max_expansions=max_expansions, with_paths=with_paths
+            graph,
+            start,
+            goal,
+            bound=bound,
+            max_expansions=max_expansions,
+            with_paths=with_paths,
+            max_bytes=max_bytes,
+            deadline=deadline,
         )
         self.target = tuple(target)
         # the word the walk entry_start -> entry_goal must carry
@@ -341,10 +401,24 @@ class TargetSearch(ClassEnumerator):
         heap: list[tuple[float, float, int, int, int, tuple[float, float] | None, _Record | None]]
         heap = [(hh[self._s], 0.0, 0, self._s, len(h0), None, None)]
         counter = 0
+        max_bytes, deadline = self.max_bytes, self.deadline
+        mem = self.state_bytes
         while heap:
             if self.expansions >= self.max_expansions:
                 self.budget_exhausted = True
                 break
+            if mem > max_bytes:
+                raise TooComplex(
+                    f"the search would hold more than {max_bytes} bytes of states "
+                    f"(after {self.expansions} expansions; limit max_search_bytes)",
+                    limit="max_search_bytes",
+                )
+            if self.expansions % _DEADLINE_EVERY == 0 and time.monotonic() > deadline:
+                raise TooComplex(
+                    f"the planning deadline passed (after {self.expansions} expansions "
+                    "of this search; limit deadline_s)",
+                    limit="deadline_s",
+                )
             _f, g, _, node, k, din, parent = pop(heap)
             if (node, k) in closed:
                 continue
@@ -383,7 +457,9 @@ class TargetSearch(ClassEnumerator):
                 if f2 > bound or (v, k2) in closed:
                     continue
                 counter += 1
+                mem += STATE_BYTES  # a prefix length, not a word: no letters held
                 push(heap, (f2, g2, counter, v, k2, (dx, dy), record))
+            self.state_bytes = mem
         raise StopIteration
 
 
@@ -415,6 +491,8 @@ def enumerate_classes(
     bound: float = math.inf,
     quad_segs: int = DEFAULT_QUAD_SEGS,
     max_expansions: int = DEFAULT_MAX_EXPANSIONS,
+    max_bytes: int | None = None,
+    deadline: float | None = None,
 ) -> ClassEnumerator:
     """Homotopy classes of start→goal paths of a disc, each with its shortest path.
 
@@ -432,12 +510,22 @@ def enumerate_classes(
         bound: longest path of interest [m].
         quad_segs: disc approximation (``q`` edges per quarter circle).
         max_expansions: search budget; see :attr:`ClassEnumerator.budget_exhausted`.
+        max_bytes: memory budget [B]; see :class:`ClassEnumerator`.
+        deadline: ``time.monotonic()`` deadline; see :class:`ClassEnumerator`.
 
     Raises:
         NoPath: start or goal is blocked, or they are not connected.
     """
     graph = visibility_graph(wmap, radius, quad_segs)
-    return ClassEnumerator(graph, start, goal, bound=bound, max_expansions=max_expansions)
+    return ClassEnumerator(
+        graph,
+        start,
+        goal,
+        bound=bound,
+        max_expansions=max_expansions,
+        max_bytes=max_bytes,
+        deadline=deadline,
+    )
 
 
 def shortest_path_in_class(
@@ -450,6 +538,8 @@ def shortest_path_in_class(
     bound: float = math.inf,
     quad_segs: int = DEFAULT_QUAD_SEGS,
     max_expansions: int = DEFAULT_MAX_EXPANSIONS,
+    max_bytes: int | None = None,
+    deadline: float | None = None,
 ) -> Polyline:
     """The shortest start→goal path of a disc of ``radius`` [m] in class ``h_signature``.
 
@@ -461,13 +551,28 @@ def shortest_path_in_class(
     target = tuple(int(x) for x in h_signature)
     graph = visibility_graph(wmap, radius, quad_segs)
     it: ClassEnumerator = TargetSearch(
-        graph, start, goal, target, bound=bound, max_expansions=max_expansions
+        graph,
+        start,
+        goal,
+        target,
+        bound=bound,
+        max_expansions=max_expansions,
+        max_bytes=max_bytes,
+        deadline=deadline,
     )
     for cp in it:
         return cp.path
     # Not found by the targeted search: enumerate the classes (a safety net; by the
     # argument of TargetSearch it finds nothing more unless the budget ran out).
-    it = ClassEnumerator(graph, start, goal, bound=bound, max_expansions=max_expansions)
+    it = ClassEnumerator(
+        graph,
+        start,
+        goal,
+        bound=bound,
+        max_expansions=max_expansions,
+        max_bytes=max_bytes,
+        deadline=deadline,
+    )
     for cp in it:
         if cp.h_signature == target:
             return cp.path

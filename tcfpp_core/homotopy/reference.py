@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -113,6 +114,12 @@ class HomotopyParams:
             feasibility never depends on it.
         guide_margin: room the guide keeps beyond ``radius + clearance`` where the class
             allows it [m] (see the module doc).
+        max_search_bytes: memory budget of each enumeration [B] (default method), or
+            ``None``; past it :class:`~tcfpp_core.exceptions.TooComplex` is raised
+            (``limit="max_search_bytes"``).
+        deadline_s: wall-clock budget of the whole computation [s] (default method),
+            checked inside the enumerations, or ``None``; past it ``TooComplex``
+            (``limit="deadline_s"``).
     """
 
     method: str = "default"
@@ -124,6 +131,8 @@ class HomotopyParams:
     max_candidates: int = 500
     report_expansions: int = 2_000
     guide_margin: float = 0.25
+    max_search_bytes: int | None = None
+    deadline_s: float | None = None
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -150,6 +159,12 @@ class HomotopyParams:
                 or m < 0
             ):
                 raise InvalidOption("must be a non-negative finite number [m]", name)
+        b = self.max_search_bytes
+        if b is not None and (isinstance(b, bool) or not isinstance(b, int) or b < 1):
+            raise InvalidOption("must be a positive integer [B] or None", "max_search_bytes")
+        d = self.deadline_s
+        if d is not None and (not isinstance(d, int | float) or not math.isfinite(d) or d <= 0):
+            raise InvalidOption("must be a positive finite number [s] or None", "deadline_s")
 
 
 @dataclass(frozen=True)
@@ -365,12 +380,14 @@ class _CableOracle:
         report_bound: float,
         budget: int,
         report_budget: int,
+        limits: dict[str, Any],
     ) -> None:
         self.length = length
         self._graph, self._base, self._goal, self._budget = graph, base, goal, budget
         self._report_bound, self._report_budget = report_bound, report_budget
         self._feasibility: _CableLengths | None = None
         self._report: _CableLengths | None = None
+        self._limits = limits
 
     @property
     def feasibility(self) -> _CableLengths:
@@ -384,6 +401,7 @@ class _CableOracle:
                     bound=self.length,
                     max_expansions=self._budget,
                     with_paths=False,
+                    **self._limits,
                 )
             )
         return self._feasibility
@@ -400,6 +418,7 @@ class _CableOracle:
                     bound=self._report_bound,
                     max_expansions=self._report_budget,
                     with_paths=False,
+                    **self._limits,
                 )
             )
         return self._report
@@ -425,6 +444,7 @@ class _CableOracle:
                 bound=max(self.length, cap),
                 max_expansions=self._budget,
                 with_paths=False,
+                **self._limits,
             ),
             None,
         )
@@ -486,6 +506,8 @@ def _result(
 
 
 def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
+    deadline = None if params.deadline_s is None else time.monotonic() + params.deadline_s
+    limits: dict[str, Any] = {"max_bytes": params.max_search_bytes, "deadline": deadline}
     wmap = problem.map
     start, goal, base = problem.start.xy, problem.goal.xy, problem.cable.base
     radius = problem.robot.radius
@@ -496,7 +518,9 @@ def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
     cable_graph = visibility_graph(wmap, 0.0, params.quad_segs)
     taut_known: float | None
     try:
-        taut_path = shortest_path_in_class(wmap, 0.0, base, start, h_c, max_expansions=budget)
+        taut_path = shortest_path_in_class(
+            wmap, 0.0, base, start, h_c, max_expansions=budget, **limits
+        )
         taut = path_length(taut_path)
         taut_known = taut
     except NoPath:
@@ -507,7 +531,9 @@ def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
         taut_known = None
     length = problem.cable.length
     bound = taut + length + params.bound_margin
-    robot_it = ClassEnumerator(robot_graph, start, goal, bound=bound, max_expansions=budget)
+    robot_it = ClassEnumerator(
+        robot_graph, start, goal, bound=bound, max_expansions=budget, **limits
+    )
     oracle = _CableOracle(
         cable_graph,
         base,
@@ -516,6 +542,7 @@ def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
         report_bound=taut + bound + 1e-6,
         budget=budget,
         report_budget=params.report_expansions,
+        limits=limits,
     )
 
     def candidate(cp: ClassPath) -> Candidate:
@@ -538,7 +565,9 @@ def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
     complete = complete and not oracle.feasibility_budget_exhausted
     if not cands and complete:
         # Nothing within the bound: still report the shortest class, for the operator.
-        first = next(ClassEnumerator(robot_graph, start, goal, max_expansions=budget), None)
+        first = next(
+            ClassEnumerator(robot_graph, start, goal, max_expansions=budget, **limits), None
+        )
         if first is not None:
             cands.append(candidate(first))
     result = _result(problem, "default", h_c, taut_known, cands, complete, bound)
@@ -547,7 +576,13 @@ def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
     # Certificate: every feasible class has a thin start->goal path shorter than
     # taut + L (the taut current cable reversed, then the taut cable to the goal).
     thin = ClassEnumerator(
-        cable_graph, start, goal, bound=taut + length, max_expansions=budget, with_paths=False
+        cable_graph,
+        start,
+        goal,
+        bound=taut + length,
+        max_expansions=budget,
+        with_paths=False,
+        **limits,
     )
     thin_only: list[HSignature] = []
     for cp in thin:
@@ -562,7 +597,11 @@ def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
     # robot path of one of them (a smaller budget: they may not be realisable at all).
     targets = set(thin_only)
     late = ClassEnumerator(
-        robot_graph, start, goal, max_expansions=max(1, budget // _LATE_BUDGET_DIVISOR)
+        robot_graph,
+        start,
+        goal,
+        max_expansions=max(1, budget // _LATE_BUDGET_DIVISOR),
+        **limits,
     )
     for cp in late:
         if cp.h_signature in targets:
@@ -612,14 +651,21 @@ def compute_reference_path(
 
     Raises:
         NoPath: start and goal are not connected at all.
+        TooComplex: ``params.max_search_bytes`` or ``params.deadline_s`` was hit.
     """
     params = params or HomotopyParams()
+    deadline = None if params.deadline_s is None else time.monotonic() + params.deadline_s
     result = _yen(problem, params) if params.method == "yen" else _default(problem, params)
-    return _draw(problem, params, result)
+    return _draw(problem, params, result, deadline)
 
 
 def _in_class(
-    problem: Problem, params: HomotopyParams, h: HSignature, length: float, margins: list[float]
+    problem: Problem,
+    params: HomotopyParams,
+    h: HSignature,
+    length: float,
+    margins: list[float],
+    deadline: float | None,
 ) -> tuple[Polyline, float] | None:
     """The shortest path of class ``h`` for the first of ``radius + m`` (``m`` in
     ``margins``) that has one, and that ``m``."""
@@ -635,6 +681,8 @@ def _in_class(
                     h,
                     bound=2.0 * length + 4.0 * (r + m) + 1.0,
                     max_expansions=params.max_expansions,
+                    max_bytes=params.max_search_bytes,
+                    deadline=deadline,
                 ),
                 None,
             )
@@ -646,7 +694,10 @@ def _in_class(
 
 
 def _draw(
-    problem: Problem, params: HomotopyParams, result: ReferencePathResult
+    problem: Problem,
+    params: HomotopyParams,
+    result: ReferencePathResult,
+    deadline: float | None = None,
 ) -> ReferencePathResult:
     """The chosen class drawn with the clearance, its guide and the clearance report."""
     from tcfpp_core.geometry.clearance import clearance_field
@@ -659,12 +710,14 @@ def _draw(
     h, length = result.h_signature, result.length or path_length(result.reference_path)
     path, kept = result.reference_path, 0.0
     if c > 0:
-        drawn = _in_class(problem, params, h, length, [c])
+        drawn = _in_class(problem, params, h, length, [c], deadline)
         if drawn is not None:
             path, kept = drawn
     g = params.guide_margin
     guide_drawn = (
-        _in_class(problem, params, h, length, [kept + g, kept + g / 2.0]) if g > 0 else None
+        _in_class(problem, params, h, length, [kept + g, kept + g / 2.0], deadline)
+        if g > 0
+        else None
     )
     guide = guide_drawn[0] if guide_drawn is not None else path
     r = problem.robot.radius
