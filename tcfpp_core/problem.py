@@ -715,7 +715,9 @@ def problem_to_dict(problem: Problem) -> dict[str, Any]:
     if problem.description is not None:
         out["description"] = problem.description
     out["map"] = map_to_dict(problem.map)
-    out["robot"] = {"radius": problem.robot.radius, "clearance": problem.robot.clearance}
+    out["robot"] = {"radius": problem.robot.radius}
+    if problem.robot.clearance != DEFAULT_CLEARANCE:
+        out["robot"]["clearance"] = problem.robot.clearance
     sx, sy = fr.to_map(problem.start.xy)
     out["start"] = {"x": sx, "y": sy, "theta": fr.heading_to_map(problem.start.theta)}
     gx, gy = fr.to_map(problem.goal.xy)

@@ -50,10 +50,11 @@ def test_guide_runs_down_the_middle_of_a_narrow_gap() -> None:
     assert ref.feasible and ref.reference_path is not None
     guide = guide_path(p, ref.h_signature or (), ref.reference_path)
     assert h_signature(guide, p.map.anchors) == ref.h_signature
-    # the shortest path grazes a gap side; the guide passes the gap near its centre line
+    # the reference path keeps only the robot's clearance (0.1 m) beyond the radius at a gap
+    # side; the guide passes the gap near its centre line
     inside = [q for q in resample_polyline(guide, 0.05) if 4.0 <= q[1] <= 6.0]
     assert inside and all(abs(q[0] - 5.0) <= 0.1 for q in inside)
-    assert path_clearance(p.map, ref.reference_path) == pytest.approx(R, abs=0.02)
+    assert R + 0.1 - 1e-6 <= path_clearance(p.map, ref.reference_path) < R + 0.2
     assert path_clearance(p.map, guide) >= R + 0.25
 
 

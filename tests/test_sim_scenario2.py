@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 
 import pytest
 
 from tcfpp_core.maps import list_maps, load_map_dict, load_problem
-from tcfpp_core.problem import Polygon, Rectangle, WorldMap, problem_from_dict
+from tcfpp_core.problem import Polygon, Rectangle, Robot, WorldMap, problem_from_dict
 from tcfpp_core.sim.simulator import attach_point
 from tools.mapgen.scenario2 import SCENARIO2_SOURCES, main, settle_cable
 
@@ -98,7 +99,9 @@ def test_bundled_scenario2_legs_follow_the_next_goal_rule(src: str) -> None:
     assert min(p.goal.x, p.goal.y, p.map.width - p.goal.x, p.map.height - p.goal.y) >= r + 0.5
     assert all(s.distance(goal) >= r + 0.1 for s in p.map.shapes)
     assert cable.distance(goal) >= r + 2.0
-    ref = compute_reference_path(p)
+    # the rule is stated on the paper's reference path (radius only, no clearance margin)
+    bare = dataclasses.replace(p, robot=Robot(r, 0.0))
+    ref = compute_reference_path(bare)
     assert ref.feasible and ref.reference_path is not None and ref.h_signature is not None
     route = LineString(ref.reference_path)
     # the robot faces the route: heading within one turn step of the point 1 m along it

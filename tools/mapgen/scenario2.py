@@ -47,6 +47,7 @@ It is a tool, not part of the installed package: it imports the core, never the 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 from collections.abc import Callable, Sequence
@@ -64,7 +65,7 @@ from tcfpp_core.learning.guide import guide_path
 from tcfpp_core.maps import load_problem
 from tcfpp_core.mission.settle import settle_cable
 from tcfpp_core.mission.state import CableState, PoseTuple, advance, initial_state
-from tcfpp_core.problem import Problem, problem_from_dict, problem_to_dict
+from tcfpp_core.problem import Problem, Robot, problem_from_dict, problem_to_dict
 from tcfpp_core.sim.evaluate import Evaluation, evaluate_path
 from tcfpp_core.sim.robot import ACTIONS
 from tcfpp_core.sim.simulator import TetheredSim
@@ -97,15 +98,21 @@ _MAX_CANDIDATES = 4000
 _DECIMALS = 6
 
 
+def _radius_only(problem: Problem) -> Problem:
+    """The problem without the clearance margin: the legs follow the paper's reference
+    path (the shortest of its class for the robot's radius), as when they were drawn."""
+    return dataclasses.replace(problem, robot=Robot(problem.robot.radius, 0.0))
+
+
 def _reference(problem: Problem) -> Polyline | None:
-    result = compute_reference_path(problem)
+    result = compute_reference_path(_radius_only(problem))
     return result.reference_path if result.feasible else None
 
 
 def _guide(problem: Problem) -> Polyline | None:
     """The training guide of the problem's reference class (what a TCFPP run trains along
     and what the generator tracks), or ``None`` if no class is feasible."""
-    result = compute_reference_path(problem)
+    result = compute_reference_path(_radius_only(problem))
     if not result.feasible or result.reference_path is None:
         return None
     return guide_path(problem, result.h_signature or (), result.reference_path)
