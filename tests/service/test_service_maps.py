@@ -104,6 +104,17 @@ def test_post_a_map_then_plan_evaluate_and_list_by_map_id(tmp_path: Path) -> Non
             m = ev.json()["metrics"]
             assert m["reached_goal"] is True and m["robot_obstacle_steps"] == 0
 
+            # a mission on the stored map
+            mission = {
+                "map_id": map_id,
+                "robot": {"radius": 0.15},
+                "cable": {"base": [-1.6, -1.6], "length": 12.0},
+                "start": {"x": -1.6, "y": -0.55},
+            }
+            r = c.post("/v1/missions", json=mission)
+            assert r.status_code == 201, r.text
+            assert r.json()["problem"]["map"]["obstacles"] == stored["map"]["obstacles"]
+
             # bad input: one problem+json naming the field, nothing stored
             bad = c.post(
                 "/v1/maps", files={"yaml": ("m.yaml", YAML), "image": ("m.pgm", PGM[:999])}
