@@ -199,3 +199,30 @@ def test_cli_import_then_reference_path_on_the_warehouse(tmp_path: Path) -> None
     assert res["reference_path"][0] == pytest.approx(list(start))
     assert res["reference_path"][-1] == pytest.approx(list(goal))
     assert res["clearance"]["below_margin"] == []
+
+
+def test_cli_import_map_reads_json_grids_and_names_the_bad_field(tmp_path: Path) -> None:
+    grid = {
+        "header": {"frame_id": "odom"},
+        "info": {
+            "resolution": 0.1,
+            "width": 20,
+            "height": 10,
+            "origin": {"position": {"x": 1.0, "y": 2.0}, "orientation": {"z": 0.0, "w": 1.0}},
+        },
+        "data": [0] * 200,
+    }
+    grid["data"][5 * 20 + 10] = 100  # one occupied cell, row 5 from the origin, column 10
+    good = tmp_path / "grid.json"
+    good.write_text(json.dumps(grid))
+    r = tcfpp("import-map", str(good))
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["map"]["frame"] == {"frame_id": "odom", "origin": [1.0, 2.0, 0.0]}
+    assert out["obstacles"][0]["anchor"] == pytest.approx([1.0 + 1.05, 2.0 + 0.55])
+    grid["data"] = grid["data"][:-1]
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(grid))
+    r = tcfpp("import-map", str(bad))
+    assert r.returncode == 2 and r.stdout == ""
+    assert len(r.stderr.strip().splitlines()) == 1 and r.stderr.startswith("error: data:")
