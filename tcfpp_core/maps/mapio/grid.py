@@ -35,7 +35,7 @@ from shapely.geometry import Polygon as ShapelyPolygon
 from shapely.geometry.base import BaseGeometry
 
 from tcfpp_core.exceptions import InvalidProblem
-from tcfpp_core.problem import MAX_OBSTACLES, MAX_POLYGON_VERTICES, Frame
+from tcfpp_core.problem import MAX_OBSTACLES, MAX_POLYGON_VERTICES, Frame, Polygon, Rectangle
 
 __all__ = [
     "CORNER_CUT",
@@ -266,9 +266,7 @@ def grid_to_map(
             "accepted; set min_obstacle_area to drop small blobs",
             "data",
         )
-    from tcfpp_core.problem import Polygon, Rectangle  # the anchor convention, in one place
-
-    for ob, row in zip(obstacles, info, strict=True):
+    for ob, row in zip(obstacles, info, strict=True):  # the anchor convention, in one place
         core = (
             Rectangle(tuple(ob["min"]), tuple(ob["max"]))  # type: ignore[arg-type]
             if ob["type"] == "rectangle"
