@@ -9,6 +9,9 @@ sandbox (``tests/data/maps``):
 * the reference path warm (the map's graphs cached, as in the service; a new goal each
   run), p50 and p95;
 
+each wall clock and, in parentheses, the process's CPU time (``time.process_time``),
+which a loaded machine inflates far less;
+
 and for the bundled maps the warm p50 with the reference figure it must not exceed
 (``--bundled-reference-ms``, today's 1.7 ms) and their ratio. Targets (docs/real-maps.md):
 warehouse import <= 2 s, cold <= 1 s, warm p50 <= 100 ms.
@@ -102,49 +105,54 @@ def bench_map(name: str, spec: dict[str, Any], repeats: int, cold_runs: int) -> 
         imports.append(time.perf_counter() - t)
     map_obj = imported.map
     goals = spec["goals"]
-    cold = []
+    cold, cold_cpu = [], []
     for i in range(cold_runs):
         _drop_caches()
         goal = goals[i % len(goals)]
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         result = compute_reference_path(_problem(spec, map_obj, goal))
         cold.append(time.perf_counter() - t)
+        cold_cpu.append(time.process_time() - c)
         assert result.feasible, (name, goal)
-    warm = []
+    warm, warm_cpu = [], []
     complete = 0
     for _ in range(repeats):
         for goal in goals:
             problem = _problem(spec, map_obj, goal)
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             result = compute_reference_path(problem)
             warm.append(time.perf_counter() - t)
+            warm_cpu.append(time.process_time() - c)
             complete += int(result.complete)
     words = [
         len(compute_reference_path(_problem(spec, map_obj, g)).h_signature or ()) for g in goals
     ]
     print(
         f"{name:10s} obstacles {len(map_obj['obstacles']):4d}  import p50 "
-        f"{statistics.median(imports):6.3f} s  cold p50 {statistics.median(cold):6.3f} s  "
-        f"warm p50 {1e3 * statistics.median(warm):7.1f} ms  p95 {1e3 * _pct(warm, 95):7.1f} ms"
-        f"  complete {complete}/{len(warm)}  longest word {max(words)} letters"
+        f"{statistics.median(imports):6.3f} s  cold p50 {statistics.median(cold):6.3f} s "
+        f"(cpu {statistics.median(cold_cpu):6.3f} s)  warm p50 "
+        f"{1e3 * statistics.median(warm):7.1f} ms (cpu {1e3 * statistics.median(warm_cpu):7.1f}"
+        f" ms)  p95 {1e3 * _pct(warm, 95):7.1f} ms  complete {complete}/{len(warm)}  "
+        f"longest word {max(words)} letters"
     )
     return {"import": statistics.median(imports), "cold": statistics.median(cold)}
 
 
 def bench_bundled(repeats: int, reference_ms: float) -> None:
-    warm = []
+    warm, warm_cpu = [], []
     for info in list_maps():
         problem = problem_from_dict(load_map_dict(info.name))
         compute_reference_path(problem)
         for _ in range(repeats):
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             compute_reference_path(problem)
             warm.append(time.perf_counter() - t)
+            warm_cpu.append(time.process_time() - c)
     p50 = 1e3 * statistics.median(warm)
     print(
-        f"bundled    {len(list_maps())} maps  warm p50 {p50:.2f} ms  p95 "
-        f"{1e3 * _pct(warm, 95):.2f} ms  reference {reference_ms:.2f} ms  "
-        f"ratio {p50 / reference_ms:.2f}"
+        f"bundled    {len(list_maps())} maps  warm p50 {p50:.2f} ms (cpu "
+        f"{1e3 * statistics.median(warm_cpu):.2f} ms)  p95 {1e3 * _pct(warm, 95):.2f} ms  "
+        f"reference {reference_ms:.2f} ms  ratio {p50 / reference_ms:.2f}"
     )
 
 

@@ -499,12 +499,12 @@ def _build(wmap: WorldMap, radius: float, quad_segs: int) -> VisibilityGraph:
             # A cheap necessary condition first: a few points along the segment lie in
             # the region (point queries on the prepared region are far cheaper than a
             # segment's cover test, and most long candidate segments fail them).
-            a, b = verts[ii], verts[jj]
-            keep = np.ones(ii.size, dtype=bool)
+            # Each probe only looks at the survivors of the previous ones.
             for t in _PROBES:
+                a, b = verts[ii], verts[jj]
                 p = a + t * (b - a)
-                keep &= shapely.intersects_xy(test_region, p[:, 0], p[:, 1])
-            ii, jj = ii[keep], jj[keep]
+                ok = np.asarray(shapely.intersects_xy(test_region, p[:, 0], p[:, 1]), dtype=bool)
+                ii, jj = ii[ok], jj[ok]
             lines = shapely.linestrings(np.stack((verts[ii], verts[jj]), axis=1))
             vis = np.asarray(shapely.covers(test_region, lines), dtype=bool)
             ii, jj = ii[vis], jj[vis]
