@@ -47,6 +47,7 @@ __all__ = [
     "ENDPOINT_TOLERANCE",
     "MAX_OBSTACLES",
     "MAX_POLYGON_VERTICES",
+    "Anchor",
     "Cable",
     "Frame",
     "Obstacle",
@@ -151,6 +152,34 @@ class Polygon:
 Obstacle = Rectangle | Polygon
 
 
+class Anchor(tuple[float, float]):
+    """A ray anchor ``(x, y)`` [m] whose ray ends at height ``top`` [m] (where it meets the
+    free-space boundary; ``inf``: the top of the map). It is the pair itself for everything
+    that reads an anchor as a point; the h-signature reads ``top``
+    (:func:`tcfpp_core.homotopy.signature.segment_words`)."""
+
+    top: float
+
+    def __new__(cls, x: float, y: float, top: float = math.inf) -> Anchor:
+        obj = super().__new__(cls, (x, y))
+        obj.top = top
+        return obj
+
+    def __reduce__(self) -> tuple[type[Anchor], tuple[float, float, float]]:
+        return (Anchor, (self[0], self[1], self.top))
+
+
+def _ray_top(boundary: ShapelyPolygon, p: Point, height: float) -> float:
+    """Where the ray from ``p`` straight up first meets the boundary ring [m] (``inf`` if
+    it does not)."""
+    x, y = p
+    ray = LineString([(x, y), (x, height + 1.0)])
+    hit = ray.intersection(boundary.exterior)
+    ys = [float(c[1]) for g in shapely.get_parts(hit) for c in shapely.get_coordinates(g)]
+    above = [v for v in ys if v > y]
+    return min(above) if above else math.inf
+
+
 @dataclass(frozen=True, slots=True)
 class Frame:
     """Where the grid frame lies in the map's own frame (a map_server YAML's ``origin``).
@@ -228,8 +257,15 @@ class WorldMap:
 
     @cached_property
     def anchors(self) -> tuple[Point, ...]:
-        """Ray anchors of the obstacles, in obstacle order."""
-        return tuple(o.anchor for o in self.obstacles)
+        """Ray anchors of the obstacles, in obstacle order. With a free-space boundary,
+        each is an :class:`Anchor` whose ray is truncated where it meets the boundary: a
+        ray that left the free space and came back in (a non-convex wall) would cut the
+        free space once more and give two cuts the same letter."""
+        points = tuple(o.anchor for o in self.obstacles)
+        b = self.boundary_shape
+        if b is None:
+            return points
+        return tuple(Anchor(x, y, _ray_top(b, (x, y), self.height)) for x, y in points)
 
     @cached_property
     def shapes(self) -> tuple[ShapelyPolygon, ...]:

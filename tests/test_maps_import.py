@@ -254,3 +254,27 @@ def test_geojson_boundary_holes_and_obstacles() -> None:
             }
         )
     assert err.value.field == "start"
+
+
+def test_rays_end_where_they_meet_the_boundary() -> None:
+    from tcfpp_core.homotopy.signature import h_signature
+    from tcfpp_core.problem import map_from_dict
+
+    # a C-shaped free space (a wall juts in from the right between y = 4 and 6) with one
+    # obstacle in the lower arm: its ray leaves the free space at y = 4 and would come back
+    # into the upper arm at y = 6
+    wmap = map_from_dict(
+        {
+            "width": 10,
+            "height": 10,
+            "obstacles": [{"type": "rectangle", "min": [5, 1], "max": [6, 2]}],
+            "boundary": [[0, 0], [10, 0], [10, 4], [2, 4], [2, 6], [10, 6], [10, 10], [0, 10]],
+        }
+    )
+    (anchor,) = wmap.anchors
+    assert tuple(anchor) == (5.5, 1.5) and anchor.top == pytest.approx(4.0)
+    assert h_signature([(4, 3), (7, 3)], wmap.anchors) == (1,)  # above the obstacle
+    assert h_signature([(4, 8), (7, 8)], wmap.anchors) == ()  # in the upper arm: no ray
+    # a loop round the obstacle through the lower arm only still winds once
+    loop = [(4, 3), (7, 3), (7, 0.5), (4, 0.5), (4, 3)]
+    assert h_signature(loop, wmap.anchors) == (1,)

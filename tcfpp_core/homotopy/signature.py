@@ -4,7 +4,8 @@ Convention (part of the API, see ``docs/homotopy.md``):
 
 * obstacle ``k`` is the ``k``-th entry of the map's obstacle list, 1-based; its anchor is
   :attr:`tcfpp_core.problem.WorldMap.anchors` ``[k - 1]`` and its ray goes from the anchor
-  straight up (+y) to the top edge of the map;
+  straight up (+y) to the top edge of the map, or, in a map with a free-space boundary, to
+  where it first meets that boundary (:class:`tcfpp_core.problem.Anchor`);
 * a segment crossing ray ``k`` while moving +x appends ``k``, moving -x appends ``-k``;
 * a point whose x equals a ray's x counts as right of it, so a segment crosses ray ``k``
   exactly when its endpoints lie on different sides (``x < x_k`` versus ``x >= x_k``) and
@@ -23,6 +24,7 @@ segment's endpoints in a canonical order.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 
 import numpy as np
@@ -116,9 +118,13 @@ def invert(a: Sequence[int]) -> HSignature:
     return tuple(-x for x in reversed(a))
 
 
-def _anchor_arrays(anchors: Sequence[Point]) -> tuple[FloatArray, FloatArray]:
+def _anchor_arrays(anchors: Sequence[Point]) -> tuple[FloatArray, FloatArray, FloatArray | None]:
+    """Anchor x, anchor y, and the rays' tops (``None`` when every ray runs to the top of
+    the map: anchors that carry a ``top``, :class:`tcfpp_core.problem.Anchor`, end there)."""
     arr = np.asarray(anchors, dtype=np.float64).reshape(-1, 2)
-    return arr[:, 0], arr[:, 1]
+    tops = [getattr(a, "top", math.inf) for a in anchors]
+    top = None if all(t == math.inf for t in tops) else np.asarray(tops, dtype=np.float64)
+    return arr[:, 0], arr[:, 1], top
 
 
 def segment_words(p0: FloatArray, p1: FloatArray, anchors: Sequence[Point]) -> list[HSignature]:
@@ -141,7 +147,7 @@ def segment_words(p0: FloatArray, p1: FloatArray, anchors: Sequence[Point]) -> l
     words: list[HSignature] = [() for _ in range(n)]
     if n == 0 or len(anchors) == 0:
         return words
-    ax, ay = _anchor_arrays(anchors)
+    ax, ay, top = _anchor_arrays(anchors)
     right0 = p0[:, 0:1] >= ax[None, :]  # (n, K): "x equal counts as right"
     right1 = p1[:, 0:1] >= ax[None, :]
     seg_idx, ray_idx = np.nonzero(right0 != right1)
@@ -157,6 +163,8 @@ def segment_words(p0: FloatArray, p1: FloatArray, anchors: Sequence[Point]) -> l
     t = (ax[ray_idx] - lo[:, 0]) / (hi[:, 0] - lo[:, 0])
     y = lo[:, 1] + t * (hi[:, 1] - lo[:, 1])
     above = y >= ay[ray_idx]
+    if top is not None:  # a ray truncated at the free-space boundary
+        above &= y <= top[ray_idx]
     seg_idx, ray_idx = seg_idx[above], ray_idx[above]
     if seg_idx.size == 0:
         return words

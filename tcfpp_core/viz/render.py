@@ -347,7 +347,7 @@ def _draw_map(ax: Axes, problem: Problem, rays: bool, fs: float) -> None:
         if rays:
             ax.plot(
                 [anchor[0], anchor[0]],
-                [anchor[1], h],
+                [anchor[1], min(h, getattr(anchor, "top", h))],
                 ls="--",
                 lw=0.8,
                 color="tab:cyan",
