@@ -82,12 +82,12 @@ class BodyLimitMiddleware:
     malformed-json for a JSON body that does not parse.
 
     The body is buffered (it is at most ``max_bytes``) and replayed to the app, so an
-    oversized chunked body is refused before the app sees any of it. ``per_path`` gives
-    other limits for exact paths (``POST /v1/maps`` takes map images). A JSON body is
+    oversized chunked body is refused before the app sees any of it. A JSON body is
     parsed once here with orjson, which refuses what Python's ``json`` would turn into a
     500 or a generic 400 deep inside the framework: invalid UTF-8, nesting deeper than
     1,024 levels (``json`` recurses until ``RecursionError``), integers too large for a
-    double (``json`` parses 4,300 digits, then ``ValueError``).
+    double (``json`` parses 4,300 digits, then ``ValueError``). ``per_path`` gives
+    other limits for exact paths (``POST /v1/maps`` takes map images).
     """
 
     def __init__(

@@ -55,10 +55,6 @@ def map_id_of(map_obj: Mapping[str, Any]) -> str:
     return "m-" + hashlib.sha256(canon.encode("utf-8")).hexdigest()[:24]
 
 
-def _fmt(t: float) -> str:
-    return time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(t))
-
-
 @dataclass(frozen=True)
 class MapRecord:
     """One stored map."""
@@ -66,7 +62,8 @@ class MapRecord:
     id: str
     tenant: str
     name: str
-    created_at: str
+    created_at: float
+    """When it was first stored [Unix time, s]."""
     doc: dict[str, Any]
 
     @classmethod
@@ -76,7 +73,7 @@ class MapRecord:
             id=h["id"],
             tenant=h["tenant"],
             name=h.get("name", ""),
-            created_at=h.get("created_at", ""),
+            created_at=float(h.get("created_at") or 0.0),
             doc=json.loads(h["doc"]),
         )
 
@@ -116,7 +113,7 @@ class MapStore:
             "id": map_id,
             "tenant": tenant,
             "name": name,
-            "created_at": _fmt(now),
+            "created_at": repr(now),
             "doc": json.dumps(doc, allow_nan=False),
         }
         flat: list[str] = []

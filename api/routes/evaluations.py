@@ -6,7 +6,6 @@ from functools import partial
 from typing import Literal
 
 from fastapi import APIRouter, Depends, Request, Response
-from starlette.concurrency import run_in_threadpool
 
 from api.compute import run_bytes, run_json
 from api.deps import Ctx, Settings, Tenant, require_json
@@ -38,9 +37,7 @@ async def create_evaluation(
     """Pure-pursuit tracking of ``path`` (map frame): length, contacts per minute, goal
     reached, ...; or its picture: the path, the tracked path with its contacts, robot +
     cable snapshots (``Accept: image/png``, ``image/svg+xml`` or ``?format=png|svg``)."""
-    data = await run_in_threadpool(
-        maps.resolve_map_id, ctx, tenant=tenant, problem=body.problem.to_core()
-    )
+    data = maps.resolve_map_id(ctx, tenant=tenant, problem=body.problem.to_core())
     limits.check_problem(data, settings.planning_limits(), where="problem")
     path = [list(p) for p in body.path]
     # The simulator's cost does not follow the problem's size: always the heavy lane.

@@ -17,8 +17,8 @@ from starlette.concurrency import run_in_threadpool
 from api.deps import Ctx, Tenant
 from api.errors import ApiError
 from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
-from api.responses import MapSummaryOut, StoredMapOut
-from api.schemas import ProblemOut
+from api.responses import MapSummaryOut
+from api.schemas import ProblemOut, StoredMapOut
 from services import maps as map_service
 from services import pictures, planning
 from services.errors import NotFound
@@ -29,9 +29,10 @@ router = APIRouter(prefix="/v1/maps", tags=["maps"])
 
 @router.get(
     "",
-    response_model=list[MapSummaryOut | StoredMapOut],
+    response_model=list[MapSummaryOut],
+    response_model_exclude_unset=True,
     operation_id="list_maps",
-    summary="List the bundled maps and the tenant's imported maps",
+    summary="List the bundled maps and the caller's imported maps",
 )
 def list_maps(ctx: Ctx, tenant: Tenant) -> list[dict[str, Any]]:
     """Every bundled problem (name, family, scenario, description), then every stored map
@@ -42,7 +43,7 @@ def list_maps(ctx: Ctx, tenant: Tenant) -> list[dict[str, Any]]:
 
 @router.get(
     "/{name}",
-    response_model=ProblemOut | dict[str, Any],
+    response_model=ProblemOut | StoredMapOut,
     response_model_exclude_unset=True,
     responses={200: {"content": IMAGE_CONTENT}},
     operation_id="get_map",
@@ -57,9 +58,9 @@ def get_map(
     ),
     format: Literal["json", "png", "svg"] | None = FormatQuery,
 ) -> Any:
-    """The bundled problem JSON, ready for ``POST /v1/reference-paths``, or its picture
-    (``Accept: image/png``, ``image/svg+xml`` or ``?format=png|svg``); a stored map (its
-    ``map`` and obstacles) by id; 404 for an unknown name."""
+    """A bundled problem by name, ready for ``POST /v1/reference-paths``, or a stored map
+    by id (``m-...``); or a bundled map's picture (``Accept: image/png``,
+    ``image/svg+xml`` or ``?format=png|svg``); 404 if unknown."""
     if name.startswith("m-"):
         return map_service.get_stored(ctx, tenant=tenant, map_id=name)
     try:
@@ -84,6 +85,7 @@ async def _read_upload(form: Any, part: str) -> bytes:
 @router.post(
     "",
     status_code=201,
+    response_model=StoredMapOut,
     operation_id="import_map",
     summary="Import a map (map_server YAML + PGM, OccupancyGrid or GeoJSON)",
     openapi_extra={

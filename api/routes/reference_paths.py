@@ -6,7 +6,6 @@ from functools import partial
 from typing import Literal
 
 from fastapi import APIRouter, Depends, Query, Request, Response
-from starlette.concurrency import run_in_threadpool
 
 from api.compute import run_bytes, run_json
 from api.deps import Ctx, Settings, Tenant, require_json
@@ -41,15 +40,14 @@ async def create_reference_path(
     k: int = Query(120, ge=1, le=500, description="Yen's k (method=yen only)"),
     format: Literal["json", "png", "svg"] | None = FormatQuery,
 ) -> Response:
-    """Whether the goal is reachable with this cable and, if so, the reference path and its
-    guide, in the map's frame; or its picture (``Accept: image/png``, ``image/svg+xml`` or
-    ``?format=png|svg``). ``map_id`` names a map stored with ``POST /v1/maps``."""
+    """Whether the goal is reachable with this cable and, if so, the reference path (and
+    its guide), in the map's frame; or its picture (``Accept: image/png``,
+    ``image/svg+xml`` or ``?format=png|svg``). ``map_id`` names a map stored with
+    ``POST /v1/maps``."""
     if method == "yen" and not settings.allow_yen:
         raise InvalidOption("method=yen is disabled on this server (TCFPP_ALLOW_YEN)", "method")
     lim = settings.planning_limits()
-    data = await run_in_threadpool(
-        maps.resolve_map_id, ctx, tenant=tenant, problem=problem.to_core()
-    )
+    data = maps.resolve_map_id(ctx, tenant=tenant, problem=problem.to_core())
     limits.check_problem(data, lim)
     limits.check_candidates(k, lim)
     fmt = wanted_picture(request, format)

@@ -17,13 +17,6 @@ from services import jobs, maps, pictures
 from services.job_events import JobEvent, async_redis, job_events
 from services.keys import Keys
 
-
-def _resolved(ctx: Ctx, tenant: str, data: dict[str, Any]) -> dict[str, Any]:
-    """The body with its problem's ``map_id`` replaced by the stored map."""
-    data["problem"] = maps.resolve_map_id(ctx, tenant=tenant, problem=data["problem"])
-    return data
-
-
 router = APIRouter(prefix="/v1/training-jobs", tags=["training jobs"])
 
 Status = Literal["queued", "running", "succeeded", "failed", "cancelled"]
@@ -55,11 +48,13 @@ def submit(
     ] = None,
 ) -> dict[str, Any]:
     """202 and the queued job; the same ``Idempotency-Key`` and body return the same job."""
+    data = body.to_core()
+    data["problem"] = maps.resolve_map_id(ctx, tenant=tenant, problem=data["problem"])
     view, created = jobs.submit_job(
         ctx,
         dispatcher,
         tenant=tenant,
-        body=_resolved(ctx, tenant, body.to_core()),
+        body=data,
         idempotency_key=idempotency_key,
         max_active=settings.max_active_jobs_per_tenant,
     )

@@ -272,20 +272,10 @@ class ClassEnumerator(Iterator[ClassPath]):
                 self.budget_exhausted = True
                 heap.clear()
                 break
-            if mem > max_bytes:
-                self._abort()
-                raise TooComplex(
-                    f"the search would hold more than {max_bytes} bytes of states "
-                    f"(after {self.expansions} expansions; limit max_search_bytes)",
-                    limit="max_search_bytes",
-                )
-            if self.expansions % _DEADLINE_EVERY == 0 and time.monotonic() > deadline:
-                self._abort()
-                raise TooComplex(
-                    f"the planning deadline passed (after {self.expansions} expansions "
-                    "of this enumeration; limit deadline_s)",
-                    limit="deadline_s",
-                )
+            if mem > max_bytes or (
+                self.expansions % _DEADLINE_EVERY == 0 and time.monotonic() > deadline
+            ):
+                self._over_limit(mem)
             _f, g, _, node, h, din, parent = pop(heap)
             key = (node, h)
             if key in closed:
@@ -331,6 +321,21 @@ class ClassEnumerator(Iterator[ClassPath]):
                     pts.append(self._goal.point)
                 return ClassPath(concat_words(h, self._tail), tuple(pts), length)
         raise StopIteration
+
+    def _over_limit(self, mem: float) -> None:
+        """Raise the :class:`TooComplex` of the limit hit (memory first), states freed."""
+        self._abort()
+        if mem > self.max_bytes:
+            raise TooComplex(
+                f"the search would hold more than {self.max_bytes} bytes of states "
+                f"(after {self.expansions} expansions; limit max_search_bytes)",
+                limit="max_search_bytes",
+            )
+        raise TooComplex(
+            f"the planning deadline passed (after {self.expansions} expansions "
+            "of this enumeration; limit deadline_s)",
+            limit="deadline_s",
+        )
 
     def _abort(self) -> None:
         """Free the states at once (the caller may hold the enumerator a while longer)."""
@@ -402,23 +407,17 @@ class TargetSearch(ClassEnumerator):
         heap = [(hh[self._s], 0.0, 0, self._s, len(h0), None, None)]
         counter = 0
         max_bytes, deadline = self.max_bytes, self.deadline
-        mem = self.state_bytes
+        mem = 0
         while heap:
             if self.expansions >= self.max_expansions:
                 self.budget_exhausted = True
                 break
-            if mem > max_bytes:
-                raise TooComplex(
-                    f"the search would hold more than {max_bytes} bytes of states "
-                    f"(after {self.expansions} expansions; limit max_search_bytes)",
-                    limit="max_search_bytes",
-                )
-            if self.expansions % _DEADLINE_EVERY == 0 and time.monotonic() > deadline:
-                raise TooComplex(
-                    f"the planning deadline passed (after {self.expansions} expansions "
-                    "of this search; limit deadline_s)",
-                    limit="deadline_s",
-                )
+            if mem > max_bytes or (
+                self.expansions % _DEADLINE_EVERY == 0 and time.monotonic() > deadline
+            ):
+                heap.clear()
+                closed.clear()
+                self._over_limit(mem)
             _f, g, _, node, k, din, parent = pop(heap)
             if (node, k) in closed:
                 continue
@@ -457,9 +456,8 @@ class TargetSearch(ClassEnumerator):
                 if f2 > bound or (v, k2) in closed:
                     continue
                 counter += 1
-                mem += STATE_BYTES  # a prefix length, not a word: no letters held
+                mem += STATE_BYTES
                 push(heap, (f2, g2, counter, v, k2, (dx, dy), record))
-            self.state_bytes = mem
         raise StopIteration
 
 

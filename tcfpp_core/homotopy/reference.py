@@ -385,6 +385,7 @@ class _CableOracle:
         self.length = length
         self._graph, self._base, self._goal, self._budget = graph, base, goal, budget
         self._report_bound, self._report_budget = report_bound, report_budget
+        self._limits = limits
         self._feasibility: _CableLengths | None = None
         self._report: _CableLengths | None = None
         self._limits = limits

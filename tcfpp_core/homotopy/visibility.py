@@ -86,11 +86,12 @@ GRAPH_CACHE_BYTES = 256 * 1024 * 1024
 their words, free-space coordinates); the least recently used graph goes first, and a
 graph larger than the whole cache is built but not kept."""
 
-_TERMINAL_CACHE_SIZE = 64
-"""Query points whose terminals a graph keeps (then it starts afresh)."""
 
 _EDGE_BYTES = 232
 """Estimated bytes [B] of one adjacency entry beyond its word (tuple, floats, int)."""
+
+_TERMINAL_CACHE_SIZE = 256
+"""Query points whose terminals a graph keeps (then it starts afresh)."""
 
 Edge = tuple[int, float, HSignature, float, float]
 """An adjacency entry: neighbour, length [m], h-signature word, unit direction (dx, dy)."""
@@ -186,9 +187,8 @@ class VisibilityGraph:
     # prepared geometry's index lazily on its first queries, and concurrent queries on one
     # prepared geometry crash the process, so every query on ``_test_region`` holds this.
     _geos_lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
-    # Terminals are pure functions of (graph, point) and immutable: one reference path
-    # joins start, goal and base to each graph several times, and re-planning from the
-    # same points on a cached graph reuses them (bounded, cleared when full).
+    # Terminals are pure functions of (graph, point) and immutable: re-planning from the
+    # same start, base or goal on a cached graph reuses them (bounded, cleared when full).
     _terminals: dict[Point, Terminal | None] = field(default_factory=dict, repr=False)
 
     @property
@@ -354,6 +354,22 @@ def erode_boundary(shape: BaseGeometry, radius: float, quad_segs: int) -> BaseGe
     return shape.difference(shapely.union_all(hulls))
 
 
+def graph_nbytes(g: VisibilityGraph) -> int:
+    """Estimated memory [B] held by a graph (what the cache counts it at)."""
+    arrays = g.vertices.nbytes + g.prev_pts.nbytes + g.next_pts.nbytes + g.component.nbytes
+    edges = sum(_EDGE_BYTES + 8 * len(e[2]) for adj in g.adjacency for e in adj)
+    # free space and its grown copy for the visibility tests: 16 B a coordinate pair plus
+    # GEOS overhead and the prepared index, about 4x that
+    coords = 2 * 64 * int(shapely.get_num_coordinates(g.free))
+    return int(arrays + edges + coords + 160 * g.n_vertices + 4096)
+
+
+_graph_cache: cachetools.LRUCache[tuple[object, ...], VisibilityGraph] = cachetools.LRUCache(
+    maxsize=GRAPH_CACHE_BYTES, getsizeof=graph_nbytes
+)
+_graph_cache_lock = threading.Lock()
+
+
 def _tangent_pairs(
     verts: FloatArray, prevs: FloatArray, nexts: FloatArray, comps: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -459,22 +475,6 @@ def _candidate_pairs(
         ii, jj = _numpy_tangent_pairs(*args)
     for k in range(0, ii.size, _PAIR_BATCH):
         yield ii[k : k + _PAIR_BATCH], jj[k : k + _PAIR_BATCH]
-
-
-def graph_nbytes(g: VisibilityGraph) -> int:
-    """Estimated memory [B] held by a graph (what the cache counts it at)."""
-    arrays = g.vertices.nbytes + g.prev_pts.nbytes + g.next_pts.nbytes + g.component.nbytes
-    edges = sum(_EDGE_BYTES + 8 * len(e[2]) for adj in g.adjacency for e in adj)
-    # free space and its grown copy for the visibility tests: 16 B a coordinate pair plus
-    # GEOS overhead and the prepared index, about 4x that
-    coords = 2 * 64 * int(shapely.get_num_coordinates(g.free))
-    return int(arrays + edges + coords + 160 * g.n_vertices + 4096)
-
-
-_graph_cache: cachetools.LRUCache[tuple[object, ...], VisibilityGraph] = cachetools.LRUCache(
-    maxsize=GRAPH_CACHE_BYTES, getsizeof=graph_nbytes
-)
-_graph_cache_lock = threading.Lock()
 
 
 def _build(wmap: WorldMap, radius: float, quad_segs: int) -> VisibilityGraph:
