@@ -145,7 +145,7 @@ def evaluate(
             raise InvalidPath(getattr(exc, "message", str(exc)), f"path[{i}]") from None
     with CPU_SLOT:
         evaluation = evaluate_path(problem, pts, record_trace=record_trace)
-    result: dict[str, Any] = evaluation.to_dict()
+    result: dict[str, Any] = evaluation.to_dict(problem.map.frame)
     return result
 
 

@@ -226,3 +226,49 @@ def test_cli_import_map_reads_json_grids_and_names_the_bad_field(tmp_path: Path)
     r = tcfpp("import-map", str(bad))
     assert r.returncode == 2 and r.stdout == ""
     assert len(r.stderr.strip().splitlines()) == 1 and r.stderr.startswith("error: data:")
+
+
+def test_an_evaluation_answers_in_the_map_frame() -> None:
+    from services.planning import evaluate
+
+    turned = SANDBOX_YAML.replace(
+        "origin: [-10.000000, -10.000000, 0.000000]", "origin: [3.0, -2.0, 0.6]"
+    )
+    plain_map = import_map_server(SANDBOX_YAML, SANDBOX_PGM).map
+    turned_map = import_map_server(turned, SANDBOX_PGM).map
+    c, s = math.cos(0.6), math.sin(0.6)
+
+    def to_turned(p: tuple[float, float]) -> list[float]:
+        gx, gy = p[0] + 10.0, p[1] + 10.0
+        return [3.0 + c * gx - s * gy, -2.0 + s * gx + c * gy]
+
+    goal = PILLAR_GOALS[1]
+    a = compute_reference_path(problem_from_dict({**_problem(goal), "map": plain_map}))
+    assert a.reference_path is not None
+    plain = evaluate(
+        {**_problem(goal), "map": plain_map},
+        [list(p) for p in a.to_dict()["reference_path"]],
+        max_obstacles=200,
+        max_path_points=10_000,
+        record_trace=True,
+    )
+    data = _problem(tuple(to_turned(goal)))  # type: ignore[arg-type]
+    data["start"] = dict(zip("xy", to_turned(START), strict=True))
+    data["cable"] = {"base": to_turned((-1.6, -1.6)), "length": 12.0}
+    path = [to_turned((x, y)) for x, y in a.to_dict()["reference_path"]]
+    out = evaluate(
+        {**data, "map": turned_map},
+        path,
+        max_obstacles=200,
+        max_path_points=10_000,
+        record_trace=True,
+    )
+    assert out["metrics"]["reached_goal"] is True
+    assert out["metrics"]["steps"] == plain["metrics"]["steps"]
+    fx, fy, fth = out["metrics"]["final_pose"]
+    px, py, pth = plain["metrics"]["final_pose"]
+    assert [fx, fy] == pytest.approx(to_turned((px, py)), abs=1e-6)
+    assert math.remainder(fth - (pth + 0.6), 2 * math.pi) == pytest.approx(0.0, abs=1e-6)
+    assert out["final_cable"][0] == pytest.approx(to_turned((-1.6, -1.6)), abs=1e-6)
+    last = out["trace"]["steps"][-1]
+    assert last["pose"][:2] == pytest.approx([fx, fy], abs=1e-5)

@@ -34,7 +34,7 @@ import numpy as np
 
 from tcfpp_core._types import FloatArray, Point, Polyline
 from tcfpp_core.exceptions import InvalidOption
-from tcfpp_core.problem import Problem
+from tcfpp_core.problem import Frame, Problem
 from tcfpp_core.sim.metrics import Metrics, per_minute
 from tcfpp_core.sim.params import DEFAULT_SIM, SimParams
 from tcfpp_core.sim.paths import path_length, validate_path
@@ -84,13 +84,36 @@ class Evaluation:
     trace: dict[str, Any] | None = None
     track: tuple[tuple[float, float, float], ...] = field(default=(), repr=False, compare=False)
 
-    def to_dict(self) -> dict[str, Any]:
-        """``{"metrics": {...}, "final_cable": [[x, y], ...], "trace": {...} | null}``."""
-        return {
+    def to_dict(self, frame: Frame | None = None) -> dict[str, Any]:
+        """``{"metrics": {...}, "final_cable": [[x, y], ...], "trace": {...} | null}``.
+
+        With the map's ``frame`` (not the identity), every position and heading of the
+        answer (``final_cable``, ``metrics.final_pose``, the trace's poses and cables) is
+        given in the map frame, as the problem's input was.
+        """
+        out: dict[str, Any] = {
             "metrics": self.metrics.to_dict(),
             "final_cable": [list(p) for p in self.final_cable],
             "trace": self.trace,
         }
+        if frame is None or frame.is_identity:
+            return out
+        out["final_cable"] = [list(frame.to_map((p[0], p[1]))) for p in self.final_cable]
+        x, y, th = self.metrics.final_pose
+        out["metrics"]["final_pose"] = [*frame.to_map((x, y)), frame.heading_to_map(th)]
+        if self.trace is not None:
+            steps = []
+            for step in self.trace["steps"]:
+                px, py, pth = step["pose"]
+                steps.append(
+                    {
+                        **step,
+                        "pose": [*frame.to_map((px, py)), frame.heading_to_map(pth)],
+                        "cable": [list(frame.to_map((q[0], q[1]))) for q in step["cable"]],
+                    }
+                )
+            out["trace"] = {**self.trace, "steps": steps}
+        return out
 
 
 def default_time_limit(length: float, params: SimParams) -> float:
