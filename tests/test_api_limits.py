@@ -95,7 +95,9 @@ def test_requested_candidates_over_the_limit(client: TestClient) -> None:
 
 def test_a_search_past_its_memory_budget_is_422_too_complex() -> None:
     with _app(max_search_bytes=1 << 20) as c:
-        r = c.post("/v1/reference-paths", json=wound_cable(3, 32, squares=40))
+        # thirty turns round one of 200 squares: the targeted search of the wound cable's
+        # class stays small, the enumeration of the robot's classes does not
+        r = c.post("/v1/reference-paths", json=wound_cable(30, 32, squares=200))
     _limit(r, "max_search_bytes", "body", slug="too-complex")
 
 

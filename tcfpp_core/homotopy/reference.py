@@ -61,7 +61,12 @@ from tcfpp_core.homotopy.hsearch import (
     shortest_path_in_class,
 )
 from tcfpp_core.homotopy.signature import concat, h_signature
-from tcfpp_core.homotopy.visibility import DEFAULT_QUAD_SEGS, VisibilityGraph, visibility_graph
+from tcfpp_core.homotopy.visibility import (
+    DEFAULT_QUAD_SEGS,
+    MIN_RADIUS,
+    VisibilityGraph,
+    visibility_graph,
+)
 from tcfpp_core.problem import Frame, Problem
 
 __all__ = [
@@ -673,7 +678,10 @@ def _in_class(
     r = problem.robot.radius
     for m in margins:
         try:
-            graph = visibility_graph(problem.map, r + m, min(params.quad_segs, _DRAW_QUAD_SEGS))
+            # a radius below MIN_RADIUS is a point, as for the class search: a robot of
+            # 1e-12 m and one of 1e-7 m draw on one graph
+            drawn_r = (0.0 if r < MIN_RADIUS else r) + m
+            graph = visibility_graph(problem.map, drawn_r, min(params.quad_segs, _DRAW_QUAD_SEGS))
             found = next(
                 TargetSearch(
                     graph,
