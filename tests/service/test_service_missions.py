@@ -211,7 +211,8 @@ def test_picture_tenants_and_bad_input(make_client: Any) -> None:
     by_id = client.post(
         "/v1/missions", json={**mission_body(), "map": None, "map_id": "m1"}, headers=alpha
     )
-    assert by_id.status_code == 422 and by_id.json()["errors"][0]["field"] == "map_id"
+    # maps by id are served (POST /v1/maps); an id the tenant has not stored is not found
+    assert by_id.status_code == 404 and by_id.json()["errors"][0]["field"] == "map_id"
 
 
 def test_a_leg_can_start_a_training_job(client: Any) -> None:
