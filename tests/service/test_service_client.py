@@ -175,7 +175,9 @@ def test_the_generated_client_submits_a_job_and_reads_its_typed_result(
     assert job.status == "succeeded", job.to_dict()
     assert isinstance(job.result, models.JobResultOut)
     assert isinstance(job.progress, models.TrainingProgressOut)
-    assert job.progress.timesteps == 3000
+    # training may end before its budget (the early stop, once a plan tracks to the goal;
+    # with the guide keeping clearance that can be the first evaluation)
+    assert 0 < job.progress.timesteps <= job.progress.total_timesteps == 3000
     assert len(job.result.planned_path) >= 2 and job.result.planned_path[0] == [1.0, 2.0]
 
     policy = _mod("api.policies.get_policy").sync(policy_id=job.result.policy_id, client=client)
