@@ -13,21 +13,26 @@ from typing import Annotated, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 __all__ = [
+    "BelowMarginOut",
     "CableAnswerOut",
     "CandidateOut",
+    "ClearanceOut",
     "EvaluationOut",
     "FallbackOut",
     "FieldErrorOut",
+    "GuideTrackingOut",
     "HealthOut",
     "JobErrorOut",
     "JobResultOut",
     "MapSummaryOut",
     "MetricsOut",
-    "PathPosesOut",
     "PlanOut",
+    "PoseOut",
+    "PosePathOut",
     "ProblemDetails",
     "ReadyChecksOut",
     "ReadyOut",
+    "ReferenceAnswerBase",
     "ReferencePathOut",
     "RolloutOut",
     "TraceOut",
@@ -104,7 +109,7 @@ class MapSummaryOut(_Out):
     id: str | None = Field(
         default=None, description="a stored map's id (m-...), for map_id and GET /v1/maps/{id}"
     )
-    created_at: float | None = Field(default=None, description="when it was stored [Unix s]")
+    created_at: str | None = Field(default=None, description="when it was stored (ISO 8601, UTC)")
     obstacles: int | None = Field(default=None, description="number of obstacles")
     frame_id: str | None = Field(default=None, description="the map's frame")
     source: str | None = Field(
@@ -115,30 +120,6 @@ class MapSummaryOut(_Out):
 # ---------------------------------------------------------------------------------------
 # Reference paths
 # ---------------------------------------------------------------------------------------
-
-
-class PoseOut(_Out):
-    """A pose of a path, in the map frame."""
-
-    x: float = Field(description="[m]")
-    y: float = Field(description="[m]")
-    yaw: float = Field(description="heading [rad] from +x")
-
-
-class PathPosesOut(_Out):
-    """A path as nav_msgs/Path would carry it."""
-
-    frame_id: str = Field(description="the map's frame")
-    poses: list[PoseOut] = Field(description="start first, goal last")
-
-
-class ClearanceOut(_Out):
-    """How much room the reference path keeps beyond the robot radius."""
-
-    kept: float | None = Field(description="the margin it was drawn with [m]")
-    below_margin: list[dict[str, float]] = Field(
-        description="segments closer than radius + clearance: {segment, clearance [m]}"
-    )
 
 
 class CandidateOut(_Out):
@@ -177,14 +158,57 @@ class CableAnswerOut(_Out):
     )
 
 
-class ReferencePathOut(_Out):
-    """The answer of Algorithm 2: whether the goal is reachable with this cable, and the
-    reference path."""
+class PoseOut(_Out):
+    """A pose of a path, in the map frame."""
+
+    x: float = Field(description="[m]")
+    y: float = Field(description="[m]")
+    yaw: float = Field(
+        description="heading [rad]: along the outgoing segment; the last the goal heading, if given"
+    )
+
+
+class PosePathOut(_Out):
+    """A path as nav_msgs/Path: a frame and poses."""
+
+    frame_id: str = Field(description="the map's frame")
+    poses: list[PoseOut] = Field(description="the poses, start first")
+
+
+class BelowMarginOut(_Out):
+    """A segment of the reference path closer to an obstacle than radius + clearance."""
+
+    segment: int = Field(description="index of the segment (0: start to second point)")
+    clearance: float = Field(description="its clearance beyond the robot radius [m]")
+
+
+class ClearanceOut(_Out):
+    """How much room the reference path keeps."""
+
+    kept: float | None = Field(
+        default=None,
+        description="the margin beyond the radius the path was drawn with [m] "
+        "(robot.clearance, or less where the class has no room)",
+    )
+    below_margin: list[BelowMarginOut] = Field(
+        default_factory=list, description="segments closer than radius + clearance"
+    )
+
+
+class ReferenceAnswerBase(_Out):
+    """The fields of Algorithm 2's answer shared by a reference path and a mission leg."""
 
     feasible: bool = Field(description="a class was found whose taut cable is shorter than L")
     method: str = Field(description="the enumeration method used (default or yen)")
+    frame_id: str | None = Field(default=None, description="the map's frame of every path")
     reference_path: PathOut | None = Field(
         description="the chosen path, start first, goal last [m]; null when infeasible"
+    )
+    path: PosePathOut | None = Field(
+        default=None, description="the same path as poses (nav_msgs/Path style)"
+    )
+    clearance: ClearanceOut | None = Field(
+        default=None, description="the room the reference path keeps"
     )
     length: float | None = Field(description="its length [m]")
     h_signature: HSignatureOut | None = Field(description="its class")
@@ -204,16 +228,16 @@ class ReferencePathOut(_Out):
         default_factory=list,
         description="classes feasible for a thin path with no robot path within search_bound",
     )
-    frame_id: str | None = Field(default=None, description="the frame of every path")
-    path: PathPosesOut | None = Field(
-        default=None, description="reference_path as poses (map frame)"
-    )
-    guide: PathPosesOut | list[list[float]] | None = Field(
+
+
+class ReferencePathOut(ReferenceAnswerBase):
+    """The answer of Algorithm 2: whether the goal is reachable with this cable, and the
+    reference path."""
+
+    guide: PosePathOut | None = Field(
         default=None,
-        description="the same class drawn with room to spare, as poses (map frame); a "
-        "mission leg's plan gives its own guide as points",
+        description="the chosen class drawn with room to spare, as poses; the path to drive",
     )
-    clearance: ClearanceOut | None = Field(default=None, description="the clearance kept")
 
 
 # ---------------------------------------------------------------------------------------
@@ -238,6 +262,12 @@ class TrackedMetricsOut(_Out):
     tracked_length: float = Field(description="distance driven by the robot centre [m]")
     final_pose: list[float] = Field(
         min_length=3, max_length=3, description="[x [m], y [m], θ [rad]] at the end"
+    )
+    turn_in_place_steps: int | None = Field(
+        default=None, description="steps of the final turn in place to goal.theta (0: none)"
+    )
+    goal_heading_error: float | None = Field(
+        default=None, description="|θ_final − goal.theta| in [0, π] [rad]; null: no heading"
     )
 
 
@@ -303,6 +333,10 @@ class TrainingParamsOut(_Out):
     exploration_initial_eps: float = Field(description="initial ε")
     exploration_final_eps: float = Field(description="final ε")
     net_arch: list[int] = Field(description="hidden layer widths of the Q-network")
+    fourier_octaves: int | None = Field(
+        default=None, description="Fourier-feature octaves of the observation (0: none)"
+    )
+    preset: str | None = Field(default=None, description="the preset the defaults came from")
     train_freq: int = Field(description="environment steps per gradient update round")
     gradient_steps: int = Field(description="gradient steps per round")
     max_grad_norm: float = Field(description="gradient clipping norm")
@@ -357,6 +391,16 @@ class FallbackOut(_Out):
     metrics: TrackedMetricsOut = Field(description="its tracked metrics")
 
 
+class GuideTrackingOut(_Out):
+    """The guide tracked like the plan: what driving it without learning gives."""
+
+    reached_goal: bool = Field(description="tracking the guide reaches the goal")
+    metrics: TrackedMetricsOut = Field(description="its tracked metrics")
+    plan_no_worse: bool = Field(
+        description="the plan reaches the goal with N_co and N_cr at most the guide's"
+    )
+
+
 class PlanOut(_Out):
     """A learned plan: the planned path and what tracking it gives."""
 
@@ -375,6 +419,9 @@ class PlanOut(_Out):
     reference_h_signature: HSignatureOut = Field(description="its class")
     training_path: PathOut = Field(description="the path the reward followed [m]")
     guide_path: PathOut = Field(description="the guide: the reference class with room [m]")
+    guide_tracking: GuideTrackingOut | None = Field(
+        default=None, description="the guide tracked the same way, for comparison"
+    )
     training: TrainingProgressOut | None = Field(
         default=None, description="the last training progress (absent for a replay)"
     )

@@ -88,8 +88,10 @@ def validate_training(ctx: ServiceContext, training: dict[str, Any]) -> tuple[DQ
         raise InvalidOption(f"at most {s.max_batch_size}", "training.batch_size")
     if params.gradient_steps > s.max_gradient_steps:
         raise InvalidOption(f"at most {s.max_gradient_steps}", "training.gradient_steps")
+    # Checked when the caller sets them: the paper's default learning_starts (5,000) with a
+    # smaller budget only means a run without gradient steps, which costs nothing.
     for name in ("learning_starts", "train_freq"):
-        if getattr(params, name) > params.total_timesteps:
+        if name in training and getattr(params, name) > params.total_timesteps:
             raise InvalidOption("must not exceed training.total_timesteps", f"training.{name}")
     updates = params.gradient_updates()
     if updates > s.max_gradient_updates:
@@ -155,7 +157,9 @@ def submit_job(
             or "the goal is unreachable with this cable placement and length",
             "problem.goal",
         )
-    training = {**params.to_dict(), "seed": seed}
+    # The preset travels with the job: the worker builds the same pipeline from it.
+    preset = (body.get("training") or {}).get("preset", DEFAULT_PRESET)
+    training = {**params.to_dict(), "seed": seed, "preset": preset}
     time_limit = ctx.settings.job_time_limit_s(params.total_timesteps)
     record, created = ctx.jobs.create(
         tenant=tenant,

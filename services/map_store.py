@@ -55,6 +55,10 @@ def map_id_of(map_obj: Mapping[str, Any]) -> str:
     return "m-" + hashlib.sha256(canon.encode("utf-8")).hexdigest()[:24]
 
 
+def _fmt(t: float) -> str:
+    return time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(t))
+
+
 @dataclass(frozen=True)
 class MapRecord:
     """One stored map."""
@@ -62,8 +66,7 @@ class MapRecord:
     id: str
     tenant: str
     name: str
-    created_at: float
-    """When it was first stored [Unix time, s]."""
+    created_at: str
     doc: dict[str, Any]
 
     @classmethod
@@ -73,7 +76,7 @@ class MapRecord:
             id=h["id"],
             tenant=h["tenant"],
             name=h.get("name", ""),
-            created_at=float(h.get("created_at") or 0.0),
+            created_at=h.get("created_at", ""),
             doc=json.loads(h["doc"]),
         )
 
@@ -113,7 +116,7 @@ class MapStore:
             "id": map_id,
             "tenant": tenant,
             "name": name,
-            "created_at": repr(now),
+            "created_at": _fmt(now),
             "doc": json.dumps(doc, allow_nan=False),
         }
         flat: list[str] = []
