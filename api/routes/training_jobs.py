@@ -2,18 +2,18 @@
 
 from __future__ import annotations
 
-import json
 from collections.abc import AsyncIterator
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Depends, Header, Query, Response
-from sse_starlette import EventSourceResponse, ServerSentEvent
+from fastapi import APIRouter, Depends, Header, Path, Query, Response
+from sse_starlette import ServerSentEvent
 
 from api.deps import Ctx, Dispatch, Settings, Tenant, require_json
 from api.links import with_job_links
 from api.schemas import TrainingJobIn, TrainingJobList, TrainingJobOut
+from api.sse import EventStreamResponse, JobEventMessage, to_message
 from services import jobs
-from services.job_events import JobEvent, async_redis, job_events
+from services.job_events import async_redis, job_events
 from services.keys import Keys
 
 router = APIRouter(prefix="/v1/training-jobs", tags=["training jobs"])
@@ -88,19 +88,30 @@ record expires. A comment line is sent every 15 s to keep proxies from closing a
 stream. 404 (problem+json) for an unknown job, before the stream starts."""
 
 
-def _sse(ev: JobEvent, seq: int) -> ServerSentEvent:
-    data = with_job_links(ev.data) if ev.event == "result" else ev.data
-    return ServerSentEvent(data=json.dumps(data, allow_nan=False), event=ev.event, id=str(seq))
-
-
 @router.get(
     "/{job_id}/events",
-    response_class=EventSourceResponse,
-    responses={200: {"content": {"text/event-stream": {}}, "description": "the event stream"}},
+    response_class=EventStreamResponse,
+    responses={
+        200: {
+            "model": JobEventMessage,
+            "description": "the event stream; the schema is that of one message",
+            "content": {
+                "text/event-stream": {
+                    "example": 'event: state\nid: 0\ndata: {"id": "job_...", '
+                    '"status": "running", "attempts": 1, "cancel_requested": false}\n\n',
+                }
+            },
+        }
+    },
+    operation_id="stream_training_job_events",
     summary="Stream a training job's progress",
     description=_EVENTS_DOC,
 )
-async def stream_job_events(job_id: str, ctx: Ctx, tenant: Tenant) -> EventSourceResponse:
+async def stream_job_events(
+    job_id: Annotated[str, Path(max_length=100, description="the job's id (`job_...`)")],
+    ctx: Ctx,
+    tenant: Tenant,
+) -> EventStreamResponse:
     # An async route: a watcher is a coroutine polling Redis with an asyncio client (its
     # own connection, closed with the stream), never a thread held for the stream's life.
     client = async_redis(ctx.settings.redis_url or "")
@@ -114,12 +125,12 @@ async def stream_job_events(job_id: str, ctx: Ctx, tenant: Tenant) -> EventSourc
     async def stream() -> AsyncIterator[ServerSentEvent]:
         try:
             seq = 0
-            yield _sse(first, seq)
+            yield to_message(first, seq)
             async for ev in events:
                 seq += 1
-                yield _sse(ev, seq)
+                yield to_message(ev, seq)
         finally:
             await events.aclose()
             await client.aclose()
 
-    return EventSourceResponse(stream(), ping=15)
+    return EventStreamResponse(stream(), ping=15)
