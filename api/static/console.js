@@ -281,6 +281,8 @@ async function selectMap(name) {
 async function submitJob() {
   showError(null);
   const training = { total_timesteps: Number($("#timesteps").value), seed: Number($("#seed").value) };
+  const starts = $("#learning-starts").value;
+  if (starts !== "") training.learning_starts = Number(starts);
   try {
     const job = await api("POST", "/v1/training-jobs", { problem: problemBody(), training });
     watchJob(job);

@@ -16,6 +16,11 @@ obstacle united with the sum of each edge). Hence:
 
 ``r = 0`` gives the raw obstacles in the map box (the space of a thin cable).
 
+A map with a free-space boundary (``map.boundary``, an imported occupancy grid's outer
+wall) is eroded by the same polygon: the boundary minus the sum of each of its edges with
+the ``4q``-gon, the exact Minkowski erosion, so a path of the eroded region keeps the disc
+inside the boundary.
+
 Shortest paths bend only at reflex vertices of the free space, and there tangentially,
 so the graph keeps those vertices and the bitangent segments between them that stay in
 the free space (Lozano-Pérez & Wesley 1979; the reduced visibility graph). Each edge
@@ -23,19 +28,22 @@ carries its h-signature word (:func:`~tcfpp_core.homotopy.signature.segment_word
 a search over (vertex, signature) states never recomputes crossings.
 
 Graphs are cached per (map, radius, q): the operator console queries one map repeatedly.
+The cache is bounded by an estimate of the graphs' bytes (:data:`GRAPH_CACHE_BYTES`), not by
+their number: one map of hundreds of obstacles weighs as much as a hundred small ones.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
 import threading
 from dataclasses import dataclass, field
-from functools import lru_cache
 
+import cachetools
 import numpy as np
 import shapely
-from shapely.geometry import MultiPolygon
 from shapely.geometry import Point as ShapelyPoint
+from shapely.geometry import Polygon as ShapelyPolygon
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import nearest_points
 
@@ -45,11 +53,16 @@ from tcfpp_core.problem import WorldMap
 
 __all__ = [
     "DEFAULT_QUAD_SEGS",
+    "GRAPH_CACHE_BYTES",
+    "MIN_RADIUS",
     "Edge",
     "Terminal",
     "VisibilityGraph",
     "circumradius",
     "clear_graph_cache",
+    "erode_boundary",
+    "graph_cache_nbytes",
+    "graph_nbytes",
     "inflate_obstacle",
     "visibility_graph",
 ]
@@ -61,7 +74,21 @@ _EPS = 1e-9
 """Geometric tolerance [m]: the free space is grown by this much for visibility tests,
 so segments lying along an obstacle edge or through collinear vertices count as free."""
 
-_GRAPH_CACHE_SIZE = 64
+MIN_RADIUS = 1e-6
+"""Discs smaller than this [m] are treated as points (``r = 0``): growing obstacles by a
+radius far below the geometric tolerance ``_EPS`` only adds near-coincident vertices
+whose turns drown in rounding, and a radius of 1e-12 m must plan like one of 1e-9 m."""
+
+GRAPH_CACHE_BYTES = 256 * 1024 * 1024
+"""Most bytes [B] of graphs kept in the per-process cache (estimated: arrays, edges with
+their words, free-space coordinates); the least recently used graph goes first, and a
+graph larger than the whole cache is built but not kept."""
+
+_TERMINAL_CACHE_SIZE = 64
+"""Query points whose terminals a graph keeps (then it starts afresh)."""
+
+_EDGE_BYTES = 232
+"""Estimated bytes [B] of one adjacency entry beyond its word (tuple, floats, int)."""
 
 Edge = tuple[int, float, HSignature, float, float]
 """An adjacency entry: neighbour, length [m], h-signature word, unit direction (dx, dy)."""
@@ -157,6 +184,9 @@ class VisibilityGraph:
     # prepared geometry's index lazily on its first queries, and concurrent queries on one
     # prepared geometry crash the process, so every query on ``_test_region`` holds this.
     _geos_lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+    # Terminals of recent query points: one reference path joins start, goal and base to
+    # each graph several times (one per enumeration), and the console repeats queries.
+    _terminals: dict[Point, Terminal | None] = field(default_factory=dict, repr=False)
 
     @property
     def n_vertices(self) -> int:
@@ -200,6 +230,18 @@ class VisibilityGraph:
 
     def terminal(self, p: Point) -> Terminal | None:
         """Join ``p`` to the graph, or ``None`` if ``p`` is not in the free space."""
+        key = (float(p[0]), float(p[1]))
+        try:
+            return self._terminals[key]
+        except KeyError:
+            pass
+        term = self._terminal(key)
+        if len(self._terminals) >= _TERMINAL_CACHE_SIZE:
+            self._terminals.clear()
+        self._terminals[key] = term
+        return term
+
+    def _terminal(self, p: Point) -> Terminal | None:
         loc = self.locate(p)
         if loc is None:
             return None
@@ -280,20 +322,50 @@ def _reflex_vertices(
     )
 
 
-@lru_cache(maxsize=_GRAPH_CACHE_SIZE)
+def erode_boundary(shape: BaseGeometry, radius: float, quad_segs: int) -> BaseGeometry:
+    """The points of polygon ``shape`` whose ``4q``-gon of a disc of ``radius`` [m] lies in it.
+
+    For a convex, centrally symmetric ``P``: ``x + P`` lies in the polygon iff ``x`` does
+    and ``x + P`` meets no edge, i.e. ``x`` is outside every ``edge + P``.
+    """
+    if radius <= 0:
+        return shape
+    disc = _disc_polygon(radius, quad_segs)
+    verts = np.asarray(shape.exterior.coords)[:-1]
+    nxt = np.roll(verts, -1, axis=0)
+    pts = np.concatenate((verts[:, None, :] + disc[None], nxt[:, None, :] + disc[None]), axis=1)
+    hulls = shapely.convex_hull(shapely.multipoints(pts))
+    return shape.difference(shapely.union_all(hulls))
+
+
+def graph_nbytes(g: VisibilityGraph) -> int:
+    """Estimated memory [B] held by a graph (what the cache counts it at)."""
+    arrays = g.vertices.nbytes + g.prev_pts.nbytes + g.next_pts.nbytes + g.component.nbytes
+    edges = sum(_EDGE_BYTES + 8 * len(e[2]) for adj in g.adjacency for e in adj)
+    # free space and its grown copy for the visibility tests: 16 B a coordinate pair plus
+    # GEOS overhead and the prepared index, about 4x that
+    coords = 2 * 64 * int(shapely.get_num_coordinates(g.free))
+    return int(arrays + edges + coords + 160 * g.n_vertices + 4096)
+
+
+_graph_cache: cachetools.LRUCache[tuple[object, ...], VisibilityGraph] = cachetools.LRUCache(
+    maxsize=GRAPH_CACHE_BYTES, getsizeof=graph_nbytes
+)
+_graph_cache_lock = threading.Lock()
+
+
 def _build(wmap: WorldMap, radius: float, quad_segs: int) -> VisibilityGraph:
     r = radius
-    box = shapely.box(r, r, wmap.width - r, wmap.height - r)
+    box: BaseGeometry = shapely.box(r, r, wmap.width - r, wmap.height - r)
+    if wmap.boundary_shape is not None:
+        box = box.intersection(erode_boundary(wmap.boundary_shape, r, quad_segs))
     grown = [inflate_obstacle(s, r, quad_segs) for s in wmap.shapes]
     blocked = shapely.union_all(grown) if grown else shapely.Polygon()
     free = box.difference(blocked) if not blocked.is_empty else box
-    if isinstance(free, MultiPolygon):
-        parts = tuple(free.geoms)
-    elif free.is_empty:
-        parts = ()
-    else:
-        parts = (free,)
-    parts = tuple(p for p in parts if p.area > 0)
+    # a Polygon, a MultiPolygon or (after the boundary's intersection) a collection
+    parts = tuple(
+        p for p in shapely.get_parts(free) if isinstance(p, ShapelyPolygon) and p.area > 0
+    )
     verts, prevs, nexts, comps = _reflex_vertices(parts)
     test_region = free.buffer(_EPS, join_style="mitre") if parts else free
     shapely.prepare(test_region)
@@ -350,9 +422,27 @@ def visibility_graph(
         radius: disc radius [m]; 0 for the raw obstacles (a thin cable).
         quad_segs: disc approximation, ``q`` edges per quarter circle (``q >= 1``).
     """
-    return _build(wmap, float(radius), int(quad_segs))
+    r = float(radius)
+    key = (wmap, 0.0 if r < MIN_RADIUS else r, int(quad_segs))
+    with _graph_cache_lock:
+        g = _graph_cache.get(key)
+    if g is not None:
+        return g
+    # Built outside the lock: two threads asking for one new graph may both build it
+    # (same result), but a slow build never blocks the look-ups of other maps.
+    g = _build(*key)  # type: ignore[arg-type]
+    with _graph_cache_lock, contextlib.suppress(ValueError):  # ValueError: larger than all
+        _graph_cache[key] = g
+    return g
+
+
+def graph_cache_nbytes() -> int:
+    """Estimated bytes [B] held by the graph cache now."""
+    with _graph_cache_lock:
+        return int(_graph_cache.currsize)
 
 
 def clear_graph_cache() -> None:
     """Drop every cached graph (for cold-start benchmarks)."""
-    _build.cache_clear()
+    with _graph_cache_lock:
+        _graph_cache.clear()

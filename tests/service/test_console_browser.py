@@ -166,6 +166,14 @@ def _wait_planned(page: Any, previous: str) -> str:
     return _banner(page)
 
 
+def _wait_submitted(page: Any) -> None:
+    """The job was accepted (else the server's refusal is the failure)."""
+    page.wait_for_function(
+        "window.tcfppConsole.job !== null || document.querySelector('#error').textContent"
+    )
+    assert page.locator("#error").inner_text() == ""
+
+
 STEPS = 4000
 """The console's job: small, yet long enough for progress reports before its end."""
 
@@ -226,7 +234,9 @@ def test_console_plans_replans_trains_and_streams_progress(
     streams: list[Any] = []
     page.on("response", lambda r: streams.append(r) if r.url.endswith("/events") else None)
     page.fill("#timesteps", str(STEPS))
+    page.fill("#learning-starts", "500")
     page.click("#job-submit")
+    _wait_submitted(page)
     page.wait_for_function(
         "document.querySelector('#job-progress').textContent.startsWith('succeeded')",
         timeout=180_000,
@@ -307,7 +317,9 @@ def test_console_with_api_keys_asks_for_one_then_works(
     )
     # The job's event stream needs the key too (fetch, not EventSource).
     page.fill("#timesteps", "600")
+    page.fill("#learning-starts", "200")
     page.click("#job-submit")
+    _wait_submitted(page)
     page.wait_for_function(
         "document.querySelector('#job-progress').textContent.startsWith('succeeded')",
         timeout=180_000,
