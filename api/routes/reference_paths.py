@@ -10,6 +10,7 @@ from fastapi import APIRouter, Depends, Query, Request, Response
 from api.compute import run_bytes, run_json
 from api.deps import Settings, Tenant, require_json
 from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
+from api.responses import ReferencePathOut
 from api.schemas import ProblemIn
 from services import limits, pictures, planning
 from services.compute import Lane
@@ -23,13 +24,11 @@ router = APIRouter(prefix="/v1/reference-paths", tags=["reference paths"])
 @router.post(
     "",
     dependencies=[Depends(require_json)],
+    response_model=ReferencePathOut,
+    response_model_exclude_unset=True,
+    operation_id="plan_reference_path",
     summary="Plan a reference path",
-    responses={
-        200: {"content": IMAGE_CONTENT},
-        422: {"description": "invalid input, a limit exceeded, or too complex to plan"},
-        429: {"description": "rate limit"},
-        503: {"description": "the planning lanes are full (Retry-After)"},
-    },
+    responses={200: {"content": IMAGE_CONTENT}},
 )
 async def create_reference_path(
     problem: ProblemIn,

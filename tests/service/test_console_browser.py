@@ -244,12 +244,13 @@ def test_console_plans_replans_trains_and_streams_progress(
     assert streams and streams[0].headers["content-type"].startswith("text/event-stream")
     log = page.evaluate("window.tcfppConsole.sseLog")
     assert log[0][0] == "state" and log[-1] == ["result", "succeeded"], log
-    # Progress arrived while the job ran, not only with the end.
-    assert any(e == "progress" and 0 < v < STEPS for e, v in log), log
     job_id = page.evaluate("window.tcfppConsole.job.id")
     job = api.get(f"/v1/training-jobs/{job_id}").json()
-    assert job["status"] == "succeeded" and job["progress"]["timesteps"] == STEPS
-    assert f"steps {STEPS} / {STEPS}" in page.locator("#job-progress").inner_text()
+    done = job["progress"]["timesteps"]  # STEPS, or fewer if training stopped early
+    assert job["status"] == "succeeded" and 0 < done <= STEPS
+    # Progress arrived while the job ran, not only with the end.
+    assert any(e == "progress" and 0 < v < done for e, v in log), log
+    assert f"steps {done} / {STEPS}" in page.locator("#job-progress").inner_text()
 
     # The plan beside the reference path and the guide, tracked; playback; the policy.
     page.wait_for_function(

@@ -55,13 +55,13 @@ def test_events_carry_states_and_progress_and_end_with_the_result(client: Any, w
     assert states[-1] == "succeeded"
     assert states == [s for s in ("queued", "running", "succeeded") if s in states]
 
-    steps = [d["timesteps"] for n, d in events if n == "progress"]
-    assert any(0 < s < 3000 for s in steps), f"no progress while training: {steps}"
-    assert steps == sorted(steps) and steps[-1] == 3000
-    assert all(d["total_timesteps"] == 3000 for n, d in events if n == "progress")
-
     final = events[-1][1]
     stored = client.get(f"/v1/training-jobs/{job['id']}").json()
+    # The last report is the job's final progress (an early stop may end before 3000).
+    steps = [d["timesteps"] for n, d in events if n == "progress"]
+    assert steps == sorted(steps) and steps[-1] == stored["progress"]["timesteps"]
+    assert any(0 < s < steps[-1] for s in steps), f"no progress while training: {steps}"
+    assert all(d["total_timesteps"] == 3000 for n, d in events if n == "progress")
     assert final["status"] == stored["status"] == "succeeded"
     assert final["result"] == stored["result"]
     assert final["links"]["self"] == f"/v1/training-jobs/{job['id']}"
@@ -82,7 +82,8 @@ def test_events_of_a_cancelled_job_end_with_the_cancelled_job(client: Any, worke
     assert client.delete(f"/v1/training-jobs/{job['id']}").status_code == 200
     reader.join(60)
     assert not reader.is_alive(), "the stream did not end after the job was cancelled"
-    assert got[-1][0] == "result" and got[-1][1]["status"] == "cancelled"
+    last = got[-1][1]
+    assert got[-1][0] == "result" and last["status"] == "cancelled", last["progress"]
     assert [d["status"] for n, d in got if n == "state"][-1] == "cancelled"
 
 
