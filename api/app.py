@@ -156,7 +156,11 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
     docs.install_docs(app)
     install_openapi(app, allow_yen=settings.allow_yen)
     # Outermost first: metrics see every answer, including a 413 from the body limit.
-    app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
+    app.add_middleware(
+        BodyLimitMiddleware,
+        max_bytes=settings.max_body_bytes,
+        per_path={"/v1/maps": settings.max_map_bytes},
+    )
     app.add_middleware(MetricsMiddleware, requests=requests, latency=latency)
     if settings.cors_allowed_origins:
         # outermost: a preflight is answered before auth, limits or metrics see it

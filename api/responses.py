@@ -85,12 +85,30 @@ class ProblemDetails(_Out):
 
 
 class MapSummaryOut(_Out):
-    """A bundled map in the list."""
+    """A map in the list: a bundled problem (``name``, ``family``, ``scenario``,
+    ``description``), or one of the caller's imported maps (``stored: true``, ``id``,
+    ``name``, ``created_at``, ``obstacles``, ``frame_id``, ``source``)."""
 
     name: str = Field(description="the map's name, for GET /v1/maps/{name}")
-    family: str = Field(description="dots, two-bars or complex (paper §6.2)")
-    scenario: int = Field(description="1: cable unreeled from the base; 2: cable deployed")
-    description: str = Field(description="the layout in one sentence")
+    family: str | None = Field(
+        default=None, description="dots, two-bars or complex (paper §6.2); bundled maps"
+    )
+    scenario: int | None = Field(
+        default=None, description="1: cable unreeled from the base; 2: cable deployed"
+    )
+    description: str | None = Field(default=None, description="the layout in one sentence")
+    stored: bool | None = Field(
+        default=None, description="true for a map imported with POST /v1/maps"
+    )
+    id: str | None = Field(
+        default=None, description="a stored map's id (m-...), for map_id and GET /v1/maps/{id}"
+    )
+    created_at: float | None = Field(default=None, description="when it was stored [Unix s]")
+    obstacles: int | None = Field(default=None, description="number of obstacles")
+    frame_id: str | None = Field(default=None, description="the map's frame")
+    source: str | None = Field(
+        default=None, description="the imported format (map_server, occupancy_grid, geojson)"
+    )
 
 
 # ---------------------------------------------------------------------------------------

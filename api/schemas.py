@@ -81,13 +81,40 @@ class PolygonIn(_In):
 ObstacleIn = Annotated[RectangleIn | PolygonIn, Field(discriminator="type")]
 
 
+class FrameIn(_In):
+    """Where the grid frame lies in the map frame (a map_server YAML's ``origin``)."""
+
+    frame_id: str = Field(
+        default="map", min_length=1, max_length=200, description="the map frame's name"
+    )
+    origin: list[Num] = Field(
+        default_factory=lambda: [0.0, 0.0, 0.0],
+        min_length=2,
+        max_length=3,
+        description="[x, y, yaw] [m, m, rad]",
+    )
+
+
 class MapIn(_In):
-    """The world ``[0, width] x [0, height]`` [m]; obstacle k is the k-th entry (1-based)."""
+    """The world ``[0, width] x [0, height]`` [m]; obstacle k is the k-th entry (1-based).
+
+    ``boundary`` (the free space's outer wall) and ``frame`` come from an imported map
+    (``POST /v1/maps``, ``docs/real-maps.md``)."""
 
     width: Num = Field(gt=0, description="world width [m]")
     height: Num = Field(gt=0, description="world height [m]")
     obstacles: list[ObstacleIn] = Field(
         default_factory=list, description="the obstacles; obstacle k is the k-th (1-based)"
+    )
+    boundary: list[PointIn] | None = Field(
+        default=None,
+        min_length=3,
+        max_length=4096,
+        description="the free space's outer wall, a simple polygon [m] (grid frame); "
+        "omitted: the world rectangle",
+    )
+    frame: FrameIn | None = Field(
+        default=None, description="where the grid frame lies in the map frame (origin)"
     )
 
 
@@ -95,6 +122,9 @@ class RobotIn(_In):
     """The robot disc."""
 
     radius: Num = Field(default=0.5, gt=0, description="robot radius [m], paper §5.3: 0.5")
+    clearance: Num | None = Field(
+        default=None, ge=0, le=10, description="safety margin beyond the radius [m], default 0.1"
+    )
 
 
 class PoseIn(_In):
@@ -119,9 +149,18 @@ class CableIn(_In):
 
 
 class ProblemIn(_In):
-    """A planning problem (the body of ``POST /v1/reference-paths``)."""
+    """A planning problem (the body of ``POST /v1/reference-paths``): ``map`` inline, or
+    ``map_id`` naming a map stored with ``POST /v1/maps``."""
 
-    map: MapIn = Field(description="the world and its obstacles")
+    map: MapIn | None = Field(
+        default=None, description="the world and its obstacles (or give map_id)"
+    )
+    map_id: str | None = Field(
+        default=None,
+        min_length=1,
+        max_length=100,
+        description="a map stored with POST /v1/maps, in place of map",
+    )
     robot: RobotIn | None = Field(default=None, description="the robot; default radius 0.5 m")
     start: PoseIn = Field(description="the robot's start pose")
     goal: PoseIn = Field(description="the goal (theta: goal heading, optional)")
@@ -140,6 +179,52 @@ class ProblemOut(ProblemIn):
     """A planning problem, as stored or bundled."""
 
     model_config = ConfigDict(extra="allow")
+
+
+class ImportedObstacleOut(BaseModel):
+    """One obstacle of an imported map."""
+
+    id: int = Field(description="its id: its 1-based index in map.obstacles, stable")
+    area: float = Field(description="its area [m^2]")
+    anchor: list[float] = Field(description="its h-signature anchor [x, y] (map frame) [m]")
+
+
+class MapSourceOut(BaseModel):
+    """What a map was imported from, and how."""
+
+    model_config = ConfigDict(extra="allow")
+
+    format: str = Field(description="map_server, occupancy_grid or geojson")
+    image: str | None = Field(default=None, description="map_server: the image file named")
+    resolution: float | None = Field(default=None, description="grid cell size [m]")
+    origin: list[float] | None = Field(default=None, description="[x, y, yaw] [m, m, rad]")
+    negate: int | None = Field(default=None, description="map_server: negate")
+    occupied_thresh: float | None = Field(default=None, description="map_server threshold")
+    free_thresh: float | None = Field(default=None, description="map_server threshold")
+    mode: str | None = Field(default=None, description="map_server: trinary, scale or raw")
+    cells: list[int] | None = Field(default=None, description="[width, height] [cells]")
+    blocked_cells: int | None = Field(default=None, description="cells counted blocked")
+    unknown_cells: int | None = Field(default=None, description="cells of unknown occupancy")
+    free_region_cells: int | None = Field(default=None, description="cells of the free region")
+    dropped_obstacles: int | None = Field(default=None, description="blobs under the min area")
+    simplify_tolerance: float | None = Field(default=None, description="[m]")
+    unknown_is_free: bool | None = Field(default=None, description="unknown cells taken as free")
+    features: int | None = Field(default=None, description="geojson: features read")
+
+
+class StoredMapOut(BaseModel):
+    """An imported map, stored for the caller (``map_id`` in a problem names it)."""
+
+    id: str = Field(description="the map's id (m-..., content-addressed)")
+    name: str = Field(description="the name it was imported under")
+    created_at: float = Field(description="when it was stored [Unix time, s]")
+    created: bool | None = Field(
+        default=None, description="POST only: false when the same map was stored already"
+    )
+    frame_id: str = Field(description="the map frame's name")
+    map: MapIn = Field(description="the imported map, ready for a problem's map")
+    obstacles: list[ImportedObstacleOut] = Field(description="the obstacles with their anchors")
+    source: MapSourceOut = Field(description="what it was imported from")
 
 
 class EvaluationIn(_In):

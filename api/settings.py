@@ -103,6 +103,11 @@ class ApiSettings(ServiceSettings):
     rate_burst: int = Field(
         default=2000, ge=1, description="Token-bucket depth of the per-tenant rate limit."
     )
+    max_map_bytes: int = Field(
+        default=64 * 1_048_576,
+        ge=1024,
+        description="Largest body of POST /v1/maps (a map image or grid) [bytes].",
+    )
     max_body_bytes: int = Field(
         default=1_048_576, ge=1024, description="Largest request body accepted [bytes]."
     )

@@ -9,6 +9,7 @@ import redis
 from services.checkpoint_store import CheckpointStore
 from services.job_store import JobStore
 from services.keys import Keys
+from services.map_store import MapStore
 from services.mission_store import MissionStore
 from services.policy_store import PolicyStore
 from services.settings import ServiceSettings
@@ -42,6 +43,7 @@ class ServiceContext:
     policies: PolicyStore
     missions: MissionStore
     checkpoints: CheckpointStore
+    maps: MapStore
 
     @classmethod
     def from_settings(cls, settings: ServiceSettings) -> ServiceContext:
@@ -62,6 +64,7 @@ class ServiceContext:
             policies=PolicyStore(raw, keys, retention_s=settings.policy_retention_s),
             missions=MissionStore(text, keys, retention_s=settings.mission_retention_s),
             checkpoints=CheckpointStore(raw, keys, retention_s=settings.job_retention_s),
+            maps=MapStore(text, keys, retention_s=settings.map_retention_s),
         )
 
     @property

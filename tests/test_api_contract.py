@@ -277,9 +277,11 @@ def test_every_response_is_typed(openapi: dict[str, Any]) -> None:
                 schema = body.get("schema", {})
                 if schema.get("type") == "array":
                     schema = schema["items"]
-                target = _resolve(openapi, schema)
-                if not target.get("properties"):
-                    loose.append(f"{method} {path} {status} {media}")
+                # a union (GET /v1/maps/{name}: a bundled problem or a stored map) is typed
+                # when every alternative is
+                for alt in schema.get("anyOf", [schema]):
+                    if not _resolve(openapi, alt).get("properties"):
+                        loose.append(f"{method} {path} {status} {media}")
     assert not loose, loose
     # no free-form object inside an answer either, but these two, described as copies
     free = sorted(_free_form(openapi))
