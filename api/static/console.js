@@ -73,15 +73,21 @@ function setProblem(p) {
   const bg = $("#world-bg");
   bg.setAttribute("width", width);
   bg.setAttribute("height", height);
-  drawObstacles(p.map.obstacles || []);
+  drawObstacles(p.map.obstacles || [], p.map.boundary?.vertices || p.map.boundary);
   clearPlans();
   drawProblem();
   plan();
 }
 
-function drawObstacles(obstacles) {
+function drawObstacles(obstacles, boundary) {
   const g = $("#obstacles");
   g.replaceChildren();
+  if (Array.isArray(boundary) && boundary.length > 2) {
+    const wall = document.createElementNS(SVG, "polygon");
+    wall.setAttribute("points", pts(boundary));
+    wall.setAttribute("class", "boundary");
+    g.append(wall);
+  }
   for (const o of obstacles) {
     let el;
     if (o.type === "rectangle") {
@@ -163,7 +169,8 @@ async function runPlan() {
 function guideOf(ref) {
   const g = ref.guide;
   if (Array.isArray(g)) return g;
-  return g?.path || g?.points || g?.waypoints || null;
+  if (Array.isArray(g?.poses)) return g.poses.map((p) => [p.x, p.y]);
+  return g?.path || null;
 }
 
 function showReference(ref) {
@@ -175,7 +182,9 @@ function showReference(ref) {
     banner.textContent =
       `Feasible: class [${(ref.h_signature || []).join(", ")}], path ${ref.length.toFixed(2)} m; ` +
       `the cable needs ${cable.required_length.toFixed(2)} m of ${cable.length} m` +
-      (ref.complete === false ? " (bounded search)" : "") + ".";
+      (ref.complete === false ? " (bounded search)" : "") + "." +
+      (ref.clearance ? ` Clearance kept: ${ref.clearance.kept} m` +
+        (ref.clearance.below_margin?.length ? `, below it at ${ref.clearance.below_margin.length} places.` : ".") : "");
   } else {
     banner.className = "banner bad";
     banner.dataset.state = "infeasible";

@@ -120,6 +120,7 @@ def _offline_page(browser: Any, service: str) -> Iterator[tuple[Any, list[str]]]
             r.abort()
 
     context.route("**/*", route)
+    context.set_default_timeout(60_000)  # a loaded 2-core machine runs the service too
     page = context.new_page()
     errors: list[str] = []
     page.on("pageerror", lambda e: errors.append(str(e)))
@@ -161,7 +162,7 @@ def _wait_planned(page: Any, previous: str) -> str:
             return b.dataset.state !== 'planning' && b.textContent !== prev;
         }""",
         arg=previous,
-        timeout=30_000,
+        timeout=60_000,
     )
     return _banner(page)
 
@@ -190,7 +191,7 @@ def test_console_plans_replans_trains_and_streams_progress(
 
     page.goto(service + "/")
     page.wait_for_function(
-        "document.querySelector('#feasibility').dataset.state === 'feasible'", timeout=30_000
+        "document.querySelector('#feasibility').dataset.state === 'feasible'", timeout=60_000
     )
     # The bundled map's reference path is drawn: the server's points, with real extent.
     assert page.locator("#map-select").input_value() == first
@@ -205,6 +206,9 @@ def test_console_plans_replans_trains_and_streams_progress(
     )
     assert box[0] > 1.0
     assert f"{ref['length']:.2f} m" in _banner(page)
+    # ... and so is the guide (the same class drawn with room to spare).
+    guide = page.locator("#guide-path").get_attribute("points").split()
+    assert len(guide) == len(ref["guide"]["poses"]) >= 2
     assert page.locator("#candidate-table tbody tr").count() == len(ref["candidates"])
 
     # Change the goal by clicking the map: the message follows the server's new answer.
@@ -239,7 +243,7 @@ def test_console_plans_replans_trains_and_streams_progress(
     _wait_submitted(page)
     page.wait_for_function(
         "document.querySelector('#job-progress').textContent.startsWith('succeeded')",
-        timeout=180_000,
+        timeout=300_000,
     )
     assert streams and streams[0].headers["content-type"].startswith("text/event-stream")
     log = page.evaluate("window.tcfppConsole.sseLog")
@@ -261,7 +265,7 @@ def test_console_plans_replans_trains_and_streams_progress(
     assert page.locator("#pb-slider").is_enabled()
     page.wait_for_function(
         f"document.querySelector('#jobs tbody tr[data-id=\"{job_id}\"] a') !== null",
-        timeout=30_000,
+        timeout=60_000,
     )
     with page.expect_download() as dl:
         page.click(f"#jobs tbody tr[data-id='{job_id}'] a")
@@ -294,7 +298,7 @@ def test_docs_render_offline(offline_page: tuple[Any, list[str]], service: str) 
         pytest.skip("Swagger UI's assets are still loaded from a CDN by this build")
     page.goto(service + "/docs")
     title = page.locator(".swagger-ui .info .title")
-    title.wait_for(timeout=30_000)
+    title.wait_for(timeout=60_000)
     assert "TCFPP" in title.inner_text()
     assert page.locator(".swagger-ui .opblock").count() > 10
     assert blocked == [], f"/docs asked for other hosts: {blocked}"
@@ -306,7 +310,7 @@ def test_console_with_api_keys_asks_for_one_then_works(
     page, blocked = keyed_page
     page.goto(keyed_service + "/")
     error = page.locator("#error")
-    error.wait_for(state="visible", timeout=30_000)
+    error.wait_for(state="visible", timeout=60_000)
     page.wait_for_function("document.querySelector('#error').textContent.includes('401')")
     assert "API key" in error.inner_text()
     assert page.locator("#feasibility").get_attribute("data-state") is None
@@ -314,7 +318,7 @@ def test_console_with_api_keys_asks_for_one_then_works(
     page.fill("#api-key", KEY)
     page.dispatch_event("#api-key", "change")
     page.wait_for_function(
-        "document.querySelector('#feasibility').dataset.state === 'feasible'", timeout=30_000
+        "document.querySelector('#feasibility').dataset.state === 'feasible'", timeout=60_000
     )
     # The job's event stream needs the key too (fetch, not EventSource).
     page.fill("#timesteps", "600")
@@ -323,12 +327,12 @@ def test_console_with_api_keys_asks_for_one_then_works(
     _wait_submitted(page)
     page.wait_for_function(
         "document.querySelector('#job-progress').textContent.startsWith('succeeded')",
-        timeout=180_000,
+        timeout=300_000,
     )
     assert page.evaluate("window.tcfppConsole.sseLog").pop() == ["result", "succeeded"]
     job_id = page.evaluate("window.tcfppConsole.job.id")
     row = f"#jobs tbody tr[data-id='{job_id}'] a"
-    page.wait_for_selector(row, timeout=30_000)
+    page.wait_for_selector(row, timeout=60_000)
     with page.expect_download() as dl:
         page.click(row)
     assert Path(dl.value.path()).read_bytes()[:2] == b"PK"  # the policy's zip
