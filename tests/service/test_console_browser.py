@@ -293,15 +293,18 @@ def test_console_plans_replans_trains_and_streams_progress(
 
 def test_docs_render_offline(offline_page: tuple[Any, list[str]], service: str) -> None:
     page, blocked = offline_page
-    html = httpx.get(service + "/docs", timeout=30).text
-    if "cdn.jsdelivr.net" in html:
-        pytest.skip("Swagger UI's assets are still loaded from a CDN by this build")
     page.goto(service + "/docs")
     title = page.locator(".swagger-ui .info .title")
     title.wait_for(timeout=60_000)
     assert "TCFPP" in title.inner_text()
     assert page.locator(".swagger-ui .opblock").count() > 10
     assert blocked == [], f"/docs asked for other hosts: {blocked}"
+    page.goto(service + "/redoc")
+    page.locator(".api-info h1, .api-content h1").first.wait_for()
+    assert "TCFPP" in page.locator(".api-content").inner_text()
+    # ReDoc's own bundle asks for the logo of its "powered by" badge; it renders without it.
+    badge = "https://cdn.redoc.ly/redoc/logo-mini.svg"
+    assert [u for u in blocked if u != badge] == [], f"/redoc asked for other hosts: {blocked}"
 
 
 def test_console_with_api_keys_asks_for_one_then_works(
