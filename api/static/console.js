@@ -15,6 +15,7 @@ const state = {
   lastTrack: null, // the last tracked plan (evaluation), for "cable from previous leg"
   trace: null, // the trace played back
   planSeq: 0,
+  mission: null, // the mission being driven, as GET /v1/missions/{id} returns it
 };
 window.tcfppConsole = state;
 
@@ -551,6 +552,69 @@ function cableFromPreviousLeg() {
   plan();
 }
 
+// ---- missions: legs one after another, the cable state carried by the server ------------
+
+function showMission(m, note = "") {
+  state.mission = m;
+  const c = m.state?.cable || {};
+  $("#mission-state").textContent =
+    `${m.id} · ${m.legs.length} leg(s) · cable class [${(c.h_signature || []).join(", ")}]` +
+    (c.taut_length !== undefined ? `, taut ${c.taut_length.toFixed(2)} m` : "") +
+    (c.remaining_length !== undefined ? `, ${c.remaining_length.toFixed(2)} m left` : "") + note;
+  $("#mission-leg").disabled = false;
+  $("#mission-drive").disabled = m.open_leg === null || m.open_leg === undefined;
+}
+
+async function startMission() {
+  try {
+    const p = problemBody();
+    const body = { map: p.map, cable: p.cable, start: p.start };
+    if (p.robot) body.robot = p.robot;
+    showMission(await api("POST", "/v1/missions", body));
+    showError(null);
+  } catch (err) {
+    showError(err);
+  }
+}
+
+async function planLeg() {
+  const m = state.mission;
+  if (!m) return;
+  try {
+    const goal = { x: state.problem.goal.x, y: state.problem.goal.y };
+    const leg = await api("POST", `/v1/missions/${m.id}/legs`, { goal });
+    showReference(leg);
+    if (!leg.feasible && leg.advice) {
+      const a = leg.advice;
+      $("#feasibility").textContent +=
+        ` Advice: ${a.kind}${a.via_point ? ` via (${a.via_point.map((v) => v.toFixed(2)).join(", ")})` : ""}` +
+        `${a.h_signature ? ` in class [${a.h_signature.join(", ")}]` : ""}.`;
+    }
+    showMission(await api("GET", `/v1/missions/${m.id}`));
+  } catch (err) {
+    showError(err);
+  }
+}
+
+async function legDriven() {
+  const m = state.mission;
+  if (!m) return;
+  try {
+    const after = await api("POST", `/v1/missions/${m.id}/progress`, { planned: true });
+    // The next leg starts where the robot is now, with the cable the server says it left.
+    const st = after.state;
+    const [x, y, theta] = st.pose;
+    Object.assign(state.problem.start, { x, y, theta });
+    state.via = (st.cable?.nodes || []).slice(1);
+    clearPlans();
+    drawProblem();
+    showMission(after);
+    plan();
+  } catch (err) {
+    showError(err);
+  }
+}
+
 // ---- wiring ----------------------------------------------------------------------------------
 
 function init() {
@@ -583,6 +647,9 @@ function init() {
   $("#job-submit").addEventListener("click", submitJob);
   $("#job-cancel").addEventListener("click", cancelJob);
   $("#jobs-refresh").addEventListener("click", refreshJobs);
+  $("#mission-start").addEventListener("click", startMission);
+  $("#mission-leg").addEventListener("click", planLeg);
+  $("#mission-drive").addEventListener("click", legDriven);
   $("#track-ref").addEventListener("click", () => {
     if (!state.reference?.feasible) return;
     const plans = [["reference path", state.reference.reference_path, "ref"]];

@@ -341,3 +341,35 @@ def test_console_with_api_keys_asks_for_one_then_works(
     assert Path(dl.value.path()).read_bytes()[:2] == b"PK"  # the policy's zip
     assert page.locator("#error").inner_text() == ""
     assert blocked == []
+
+
+def test_console_drives_a_mission_leg_and_carries_the_cable(
+    offline_page: tuple[Any, list[str]], service: str
+) -> None:
+    page, blocked = offline_page
+    page.goto(service + "/")
+    page.wait_for_function("document.querySelector('#feasibility').dataset.state === 'feasible'")
+    page.click("#mission-start")
+    page.wait_for_function(
+        "document.querySelector('#mission-state').textContent.startsWith('mis_')"
+    )
+    mission_id = page.evaluate("window.tcfppConsole.mission.id")
+    page.click("#mission-leg")
+    page.wait_for_function("!document.querySelector('#mission-drive').disabled")
+    assert "1 leg(s)" in page.locator("#mission-state").inner_text()
+    assert page.locator("#feasibility").get_attribute("data-state") == "feasible"
+    page.click("#mission-drive")
+    page.wait_for_function("document.querySelector('#mission-drive').disabled")
+
+    mission = httpx.get(f"{service}/v1/missions/{mission_id}", timeout=30).json()
+    st = mission["state"]
+    assert mission["open_leg"] is None and len(mission["legs"]) == 1
+    # The drawn cable is the server's cable after the leg; the next leg starts at its pose.
+    deployed = page.locator("#deployed-cable").get_attribute("points").split()
+    assert len(deployed) == len(st["cable"]["nodes"]) + 1
+    start = page.evaluate("window.tcfppConsole.problem.start")
+    assert (start["x"], start["y"]) == pytest.approx(tuple(st["pose"][:2]))
+    assert st["cable"]["h_signature"], "the leg past the obstacles leaves the cable wound"
+    cls = ", ".join(str(k) for k in st["cable"]["h_signature"])
+    assert f"cable class [{cls}]" in page.locator("#mission-state").inner_text()
+    assert blocked == []
