@@ -274,6 +274,10 @@ class TrainingParamsOut(_Out):
     torch_threads: int | None = Field(default=None, description="chosen by the worker")
     device: str | None = Field(default=None, description="chosen by the worker (cpu)")
     seed: int | None = Field(default=None, description="seed of everything")
+    preset: Literal["fast", "table1", "paper"] | None = Field(
+        default=None,
+        description="the preset the pipeline is built from (demonstrations, early stop)",
+    )
 
 
 class TrainingProgressOut(_Out):

@@ -155,7 +155,10 @@ def submit_job(
             or "the goal is unreachable with this cable placement and length",
             "problem.goal",
         )
-    training = {**params.to_dict(), "seed": seed}
+    # The preset travels with the job: the worker builds the pipeline from it (its
+    # demonstrations and early stop are not DQN parameters).
+    preset = (body.get("training") or {}).get("preset", DEFAULT_PRESET)
+    training = {**params.to_dict(), "seed": seed, "preset": preset}
     time_limit = ctx.settings.job_time_limit_s(params.total_timesteps)
     record, created = ctx.jobs.create(
         tenant=tenant,

@@ -206,11 +206,13 @@ def test_tcfpp_train_and_a_job_return_the_same_plan(
     job = _submit(client, training).json()
     problem_file = tmp_path / "problem.json"
     problem_file.write_text(json.dumps(TINY_PROBLEM))
-    options = {k: v for k, v in training.items() if k not in ("seed", "total_timesteps")}
+    skip = ("seed", "total_timesteps", "preset")
+    options = {k: v for k, v in training.items() if k not in skip}
     cli = subprocess.run(
         [
             sys.executable, "-m", "cli.main", "train", str(problem_file), "--quiet",
-            "--timesteps", "3000", "--seed", "5", "--options", json.dumps(options),
+            "--timesteps", "3000", "--seed", "5", "--preset", training["preset"],
+            "--options", json.dumps(options),
             "--out", str(tmp_path / "policies"),
         ],
         cwd=ROOT, capture_output=True, text=True, timeout=300,
