@@ -40,6 +40,8 @@ ERROR_STATUSES: dict[int, str] = {
 
 _EXAMPLE_MAPS = ("dots-1", "dots-1-s2")
 
+_PROBLEM_REF = "#/components/schemas/ProblemDetails"
+
 _SLUGS = {
     400: ("malformed-json", "Malformed JSON", "body"),
     401: ("unauthorized", "Unauthorized", None),
@@ -108,7 +110,10 @@ def _problem_json(doc: dict[str, Any]) -> None:
             for status, response in op.get("responses", {}).items():
                 if not status.isdigit() or int(status) < 400:
                     continue
-                content = response.get("content", {})
+                # a route may declare an error with a description only: it is a problem too
+                content = response.setdefault(
+                    "content", {PROBLEM_JSON: {"schema": {"$ref": _PROBLEM_REF}}}
+                )
                 if "application/json" in content:
                     body = content.pop("application/json")
                     content[PROBLEM_JSON] = body

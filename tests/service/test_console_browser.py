@@ -167,6 +167,16 @@ def _wait_planned(page: Any, previous: str) -> str:
     return _banner(page)
 
 
+def _wait_result(page: Any) -> None:
+    """The job's stream delivered its last event (the job with its result)."""
+    page.wait_for_function(
+        "document.querySelector('#job-progress').textContent.startsWith('succeeded')",
+        timeout=300_000,
+    )
+    # The state event says "succeeded" just before the result event arrives.
+    page.wait_for_function("window.tcfppConsole.sseLog.at(-1)?.[0] === 'result'")
+
+
 def _wait_submitted(page: Any) -> None:
     """The job was accepted (else the server's refusal is the failure)."""
     page.wait_for_function(
@@ -241,10 +251,7 @@ def test_console_plans_replans_trains_and_streams_progress(
     page.fill("#learning-starts", "500")
     page.click("#job-submit")
     _wait_submitted(page)
-    page.wait_for_function(
-        "document.querySelector('#job-progress').textContent.startsWith('succeeded')",
-        timeout=300_000,
-    )
+    _wait_result(page)
     assert streams and streams[0].headers["content-type"].startswith("text/event-stream")
     log = page.evaluate("window.tcfppConsole.sseLog")
     assert log[0][0] == "state" and log[-1] == ["result", "succeeded"], log
@@ -328,10 +335,7 @@ def test_console_with_api_keys_asks_for_one_then_works(
     page.fill("#learning-starts", "200")
     page.click("#job-submit")
     _wait_submitted(page)
-    page.wait_for_function(
-        "document.querySelector('#job-progress').textContent.startsWith('succeeded')",
-        timeout=300_000,
-    )
+    _wait_result(page)
     assert page.evaluate("window.tcfppConsole.sseLog").pop() == ["result", "succeeded"]
     job_id = page.evaluate("window.tcfppConsole.job.id")
     row = f"#jobs tbody tr[data-id='{job_id}'] a"
