@@ -147,7 +147,9 @@ def _sse(ev: JobEvent, seq: int) -> ServerSentEvent:
                     "schema": {
                         "type": "string",
                         "description": "Server-Sent Events: state, progress, result (or gone)",
-                    }
+                    },
+                    "example": 'event: state\nid: 0\ndata: {"id": "job_...", '
+                    '"status": "running", "attempts": 1, "cancel_requested": false}\n\n',
                 }
             },
             "description": "the event stream",

@@ -15,6 +15,7 @@ const state = {
   lastTrack: null, // the last tracked plan (evaluation), for "cable from previous leg"
   trace: null, // the trace played back
   planSeq: 0,
+  mission: null, // the mission being driven, as GET /v1/missions/{id} returns it
 };
 window.tcfppConsole = state;
 
@@ -73,15 +74,21 @@ function setProblem(p) {
   const bg = $("#world-bg");
   bg.setAttribute("width", width);
   bg.setAttribute("height", height);
-  drawObstacles(p.map.obstacles || []);
+  drawObstacles(p.map.obstacles || [], p.map.boundary?.vertices || p.map.boundary);
   clearPlans();
   drawProblem();
   plan();
 }
 
-function drawObstacles(obstacles) {
+function drawObstacles(obstacles, boundary) {
   const g = $("#obstacles");
   g.replaceChildren();
+  if (Array.isArray(boundary) && boundary.length > 2) {
+    const wall = document.createElementNS(SVG, "polygon");
+    wall.setAttribute("points", pts(boundary));
+    wall.setAttribute("class", "boundary");
+    g.append(wall);
+  }
   for (const o of obstacles) {
     let el;
     if (o.type === "rectangle") {
@@ -163,7 +170,8 @@ async function runPlan() {
 function guideOf(ref) {
   const g = ref.guide;
   if (Array.isArray(g)) return g;
-  return g?.path || g?.points || g?.waypoints || null;
+  if (Array.isArray(g?.poses)) return g.poses.map((p) => [p.x, p.y]);
+  return g?.path || null;
 }
 
 function showReference(ref) {
@@ -175,7 +183,9 @@ function showReference(ref) {
     banner.textContent =
       `Feasible: class [${(ref.h_signature || []).join(", ")}], path ${ref.length.toFixed(2)} m; ` +
       `the cable needs ${cable.required_length.toFixed(2)} m of ${cable.length} m` +
-      (ref.complete === false ? " (bounded search)" : "") + ".";
+      (ref.complete === false ? " (bounded search)" : "") + "." +
+      (ref.clearance ? ` Clearance kept: ${ref.clearance.kept} m` +
+        (ref.clearance.below_margin?.length ? `, below it at ${ref.clearance.below_margin.length} places.` : ".") : "");
   } else {
     banner.className = "banner bad";
     banner.dataset.state = "infeasible";
@@ -281,6 +291,8 @@ async function selectMap(name) {
 async function submitJob() {
   showError(null);
   const training = { total_timesteps: Number($("#timesteps").value), seed: Number($("#seed").value) };
+  const starts = $("#learning-starts").value;
+  if (starts !== "") training.learning_starts = Number(starts);
   try {
     const job = await api("POST", "/v1/training-jobs", { problem: problemBody(), training });
     watchJob(job);
@@ -540,6 +552,69 @@ function cableFromPreviousLeg() {
   plan();
 }
 
+// ---- missions: legs one after another, the cable state carried by the server ------------
+
+function showMission(m, note = "") {
+  state.mission = m;
+  const c = m.state?.cable || {};
+  $("#mission-state").textContent =
+    `${m.id} · ${m.legs.length} leg(s) · cable class [${(c.h_signature || []).join(", ")}]` +
+    (c.taut_length !== undefined ? `, taut ${c.taut_length.toFixed(2)} m` : "") +
+    (c.remaining_length !== undefined ? `, ${c.remaining_length.toFixed(2)} m left` : "") + note;
+  $("#mission-leg").disabled = false;
+  $("#mission-drive").disabled = m.open_leg === null || m.open_leg === undefined;
+}
+
+async function startMission() {
+  try {
+    const p = problemBody();
+    const body = { map: p.map, cable: p.cable, start: p.start };
+    if (p.robot) body.robot = p.robot;
+    showMission(await api("POST", "/v1/missions", body));
+    showError(null);
+  } catch (err) {
+    showError(err);
+  }
+}
+
+async function planLeg() {
+  const m = state.mission;
+  if (!m) return;
+  try {
+    const goal = { x: state.problem.goal.x, y: state.problem.goal.y };
+    const leg = await api("POST", `/v1/missions/${m.id}/legs`, { goal });
+    showReference(leg);
+    if (!leg.feasible && leg.advice) {
+      const a = leg.advice;
+      $("#feasibility").textContent +=
+        ` Advice: ${a.kind}${a.via_point ? ` via (${a.via_point.map((v) => v.toFixed(2)).join(", ")})` : ""}` +
+        `${a.h_signature ? ` in class [${a.h_signature.join(", ")}]` : ""}.`;
+    }
+    showMission(await api("GET", `/v1/missions/${m.id}`));
+  } catch (err) {
+    showError(err);
+  }
+}
+
+async function legDriven() {
+  const m = state.mission;
+  if (!m) return;
+  try {
+    const after = await api("POST", `/v1/missions/${m.id}/progress`, { planned: true });
+    // The next leg starts where the robot is now, with the cable the server says it left.
+    const st = after.state;
+    const [x, y, theta] = st.pose;
+    Object.assign(state.problem.start, { x, y, theta });
+    state.via = (st.cable?.nodes || []).slice(1);
+    clearPlans();
+    drawProblem();
+    showMission(after);
+    plan();
+  } catch (err) {
+    showError(err);
+  }
+}
+
 // ---- wiring ----------------------------------------------------------------------------------
 
 function init() {
@@ -572,6 +647,9 @@ function init() {
   $("#job-submit").addEventListener("click", submitJob);
   $("#job-cancel").addEventListener("click", cancelJob);
   $("#jobs-refresh").addEventListener("click", refreshJobs);
+  $("#mission-start").addEventListener("click", startMission);
+  $("#mission-leg").addEventListener("click", planLeg);
+  $("#mission-drive").addEventListener("click", legDriven);
   $("#track-ref").addEventListener("click", () => {
     if (!state.reference?.feasible) return;
     const plans = [["reference path", state.reference.reference_path, "ref"]];

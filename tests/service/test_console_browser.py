@@ -120,6 +120,7 @@ def _offline_page(browser: Any, service: str) -> Iterator[tuple[Any, list[str]]]
             r.abort()
 
     context.route("**/*", route)
+    context.set_default_timeout(60_000)  # a loaded 2-core machine runs the service too
     page = context.new_page()
     errors: list[str] = []
     page.on("pageerror", lambda e: errors.append(str(e)))
@@ -161,9 +162,27 @@ def _wait_planned(page: Any, previous: str) -> str:
             return b.dataset.state !== 'planning' && b.textContent !== prev;
         }""",
         arg=previous,
-        timeout=30_000,
+        timeout=60_000,
     )
     return _banner(page)
+
+
+def _wait_result(page: Any) -> None:
+    """The job's stream delivered its last event (the job with its result)."""
+    page.wait_for_function(
+        "document.querySelector('#job-progress').textContent.startsWith('succeeded')",
+        timeout=300_000,
+    )
+    # The state event says "succeeded" just before the result event arrives.
+    page.wait_for_function("window.tcfppConsole.sseLog.at(-1)?.[0] === 'result'")
+
+
+def _wait_submitted(page: Any) -> None:
+    """The job was accepted (else the server's refusal is the failure)."""
+    page.wait_for_function(
+        "window.tcfppConsole.job !== null || document.querySelector('#error').textContent"
+    )
+    assert page.locator("#error").inner_text() == ""
 
 
 STEPS = 4000
@@ -182,7 +201,7 @@ def test_console_plans_replans_trains_and_streams_progress(
 
     page.goto(service + "/")
     page.wait_for_function(
-        "document.querySelector('#feasibility').dataset.state === 'feasible'", timeout=30_000
+        "document.querySelector('#feasibility').dataset.state === 'feasible'", timeout=60_000
     )
     # The bundled map's reference path is drawn: the server's points, with real extent.
     assert page.locator("#map-select").input_value() == first
@@ -197,6 +216,9 @@ def test_console_plans_replans_trains_and_streams_progress(
     )
     assert box[0] > 1.0
     assert f"{ref['length']:.2f} m" in _banner(page)
+    # ... and so is the guide (the same class drawn with room to spare).
+    guide = page.locator("#guide-path").get_attribute("points").split()
+    assert len(guide) == len(ref["guide"]["poses"]) >= 2
     assert page.locator("#candidate-table tbody tr").count() == len(ref["candidates"])
 
     # Change the goal by clicking the map: the message follows the server's new answer.
@@ -226,20 +248,20 @@ def test_console_plans_replans_trains_and_streams_progress(
     streams: list[Any] = []
     page.on("response", lambda r: streams.append(r) if r.url.endswith("/events") else None)
     page.fill("#timesteps", str(STEPS))
+    page.fill("#learning-starts", "500")
     page.click("#job-submit")
-    page.wait_for_function(
-        "document.querySelector('#job-progress').textContent.startsWith('succeeded')",
-        timeout=180_000,
-    )
+    _wait_submitted(page)
+    _wait_result(page)
     assert streams and streams[0].headers["content-type"].startswith("text/event-stream")
     log = page.evaluate("window.tcfppConsole.sseLog")
     assert log[0][0] == "state" and log[-1] == ["result", "succeeded"], log
-    # Progress arrived while the job ran, not only with the end.
-    assert any(e == "progress" and 0 < v < STEPS for e, v in log), log
     job_id = page.evaluate("window.tcfppConsole.job.id")
     job = api.get(f"/v1/training-jobs/{job_id}").json()
-    assert job["status"] == "succeeded" and job["progress"]["timesteps"] == STEPS
-    assert f"steps {STEPS} / {STEPS}" in page.locator("#job-progress").inner_text()
+    done = job["progress"]["timesteps"]  # STEPS, or fewer if training stopped early
+    assert job["status"] == "succeeded" and 0 < done <= STEPS
+    # Progress arrived while the job ran, not only with the end.
+    assert any(e == "progress" and 0 < v < done for e, v in log), log
+    assert f"steps {done} / {STEPS}" in page.locator("#job-progress").inner_text()
 
     # The plan beside the reference path and the guide, tracked; playback; the policy.
     page.wait_for_function(
@@ -250,7 +272,7 @@ def test_console_plans_replans_trains_and_streams_progress(
     assert page.locator("#pb-slider").is_enabled()
     page.wait_for_function(
         f"document.querySelector('#jobs tbody tr[data-id=\"{job_id}\"] a') !== null",
-        timeout=30_000,
+        timeout=60_000,
     )
     with page.expect_download() as dl:
         page.click(f"#jobs tbody tr[data-id='{job_id}'] a")
@@ -278,15 +300,18 @@ def test_console_plans_replans_trains_and_streams_progress(
 
 def test_docs_render_offline(offline_page: tuple[Any, list[str]], service: str) -> None:
     page, blocked = offline_page
-    html = httpx.get(service + "/docs", timeout=30).text
-    if "cdn.jsdelivr.net" in html:
-        pytest.skip("Swagger UI's assets are still loaded from a CDN by this build")
     page.goto(service + "/docs")
     title = page.locator(".swagger-ui .info .title")
-    title.wait_for(timeout=30_000)
+    title.wait_for(timeout=60_000)
     assert "TCFPP" in title.inner_text()
     assert page.locator(".swagger-ui .opblock").count() > 10
     assert blocked == [], f"/docs asked for other hosts: {blocked}"
+    page.goto(service + "/redoc")
+    page.locator(".api-info h1, .api-content h1").first.wait_for()
+    assert "TCFPP" in page.locator(".api-content").inner_text()
+    # ReDoc's own bundle asks for the logo of its "powered by" badge; it renders without it.
+    badge = "https://cdn.redoc.ly/redoc/logo-mini.svg"
+    assert [u for u in blocked if u != badge] == [], f"/redoc asked for other hosts: {blocked}"
 
 
 def test_console_with_api_keys_asks_for_one_then_works(
@@ -295,7 +320,7 @@ def test_console_with_api_keys_asks_for_one_then_works(
     page, blocked = keyed_page
     page.goto(keyed_service + "/")
     error = page.locator("#error")
-    error.wait_for(state="visible", timeout=30_000)
+    error.wait_for(state="visible", timeout=60_000)
     page.wait_for_function("document.querySelector('#error').textContent.includes('401')")
     assert "API key" in error.inner_text()
     assert page.locator("#feasibility").get_attribute("data-state") is None
@@ -303,21 +328,52 @@ def test_console_with_api_keys_asks_for_one_then_works(
     page.fill("#api-key", KEY)
     page.dispatch_event("#api-key", "change")
     page.wait_for_function(
-        "document.querySelector('#feasibility').dataset.state === 'feasible'", timeout=30_000
+        "document.querySelector('#feasibility').dataset.state === 'feasible'", timeout=60_000
     )
     # The job's event stream needs the key too (fetch, not EventSource).
     page.fill("#timesteps", "600")
+    page.fill("#learning-starts", "200")
     page.click("#job-submit")
-    page.wait_for_function(
-        "document.querySelector('#job-progress').textContent.startsWith('succeeded')",
-        timeout=180_000,
-    )
+    _wait_submitted(page)
+    _wait_result(page)
     assert page.evaluate("window.tcfppConsole.sseLog").pop() == ["result", "succeeded"]
     job_id = page.evaluate("window.tcfppConsole.job.id")
     row = f"#jobs tbody tr[data-id='{job_id}'] a"
-    page.wait_for_selector(row, timeout=30_000)
+    page.wait_for_selector(row, timeout=60_000)
     with page.expect_download() as dl:
         page.click(row)
     assert Path(dl.value.path()).read_bytes()[:2] == b"PK"  # the policy's zip
     assert page.locator("#error").inner_text() == ""
+    assert blocked == []
+
+
+def test_console_drives_a_mission_leg_and_carries_the_cable(
+    offline_page: tuple[Any, list[str]], service: str
+) -> None:
+    page, blocked = offline_page
+    page.goto(service + "/")
+    page.wait_for_function("document.querySelector('#feasibility').dataset.state === 'feasible'")
+    page.click("#mission-start")
+    page.wait_for_function(
+        "document.querySelector('#mission-state').textContent.startsWith('mis_')"
+    )
+    mission_id = page.evaluate("window.tcfppConsole.mission.id")
+    page.click("#mission-leg")
+    page.wait_for_function("!document.querySelector('#mission-drive').disabled")
+    assert "1 leg(s)" in page.locator("#mission-state").inner_text()
+    assert page.locator("#feasibility").get_attribute("data-state") == "feasible"
+    page.click("#mission-drive")
+    page.wait_for_function("document.querySelector('#mission-drive').disabled")
+
+    mission = httpx.get(f"{service}/v1/missions/{mission_id}", timeout=30).json()
+    st = mission["state"]
+    assert mission["open_leg"] is None and len(mission["legs"]) == 1
+    # The drawn cable is the server's cable after the leg; the next leg starts at its pose.
+    deployed = page.locator("#deployed-cable").get_attribute("points").split()
+    assert len(deployed) == len(st["cable"]["nodes"]) + 1
+    start = page.evaluate("window.tcfppConsole.problem.start")
+    assert (start["x"], start["y"]) == pytest.approx(tuple(st["pose"][:2]))
+    assert st["cable"]["h_signature"], "the leg past the obstacles leaves the cable wound"
+    cls = ", ".join(str(k) for k in st["cable"]["h_signature"])
+    assert f"cable class [{cls}]" in page.locator("#mission-state").inner_text()
     assert blocked == []
