@@ -9,7 +9,9 @@ N_co and N_cr next to the tracked guide's, where the plan came from and how many
 steps it took. Then per collection and in all: median and p95 wall time, % reached and %
 of cases no worse than the guide (N_co and N_cr both at most the guide's, reached or not
 counting as worse). The targets are a median ≤ 30 s, p95 ≤ 90 s, ≥ 95 % reached and
-≥ 95 % no worse; the ratios to them are printed, and ``--jsonl`` keeps every run.
+≥ 95 % no worse; the ratios to them are printed. ``--jsonl`` keeps every run and makes the
+benchmark resumable: runs already in the file (same collection, problem, seed and preset)
+are not run again but count in the summary.
 
     ./dev bench fast_preset [--collections frozen heldout] [--seeds 0 1] [--preset fast]
         [--maps dots-1 ...] [--jsonl runs.jsonl]
@@ -24,6 +26,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -68,6 +71,12 @@ def main() -> None:
         f"{'g N_co':>6} {'g N_cr':>6} {'steps':>6} plan"
     )
     every: dict[str, list[dict]] = {}
+    done: dict[tuple[str, str, int, str], dict] = {}
+    if args.jsonl and Path(args.jsonl).exists():
+        for line in Path(args.jsonl).read_text(encoding="utf-8").splitlines():
+            if line.strip():
+                r = json.loads(line)
+                done[(r["collection"], r["map"], int(r["seed"]), r["preset"])] = r
     out = open(args.jsonl, "a", encoding="utf-8") if args.jsonl else None  # noqa: SIM115
     for coll in args.collections:
         names = [n for group in COLLECTIONS[coll].values() for n in group]
@@ -75,6 +84,9 @@ def main() -> None:
             names = [n for n in names if n in args.maps]
         for seed in args.seeds:
             for name in names:
+                if (coll, name, seed, args.preset) in done:
+                    every.setdefault(coll, []).append(done[(coll, name, seed, args.preset)])
+                    continue
                 problem = load_problem(name)
                 t0 = time.perf_counter()
                 plan = train_and_plan(problem, params, seed=seed)

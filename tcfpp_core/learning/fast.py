@@ -101,6 +101,9 @@ def pretrain_q_network(
     n = len(demos)
     batch = min(params.pretrain_batch_size, n)
     q_target.load_state_dict(q_net.state_dict())
+    # stable-baselines3 sets the DQN's own learning rate again at every training call
+    for group in optimizer.param_groups:
+        group["lr"] = params.pretrain_learning_rate
     q_net.train(True)
     for step in range(params.pretrain_steps if steps is None else steps):
         idx = torch.randint(0, n, (batch,), generator=gen)

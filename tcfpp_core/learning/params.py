@@ -258,10 +258,13 @@ class FastParams:
             2018 use 0.8) [reward units].
         margin_weight: weight λ of the margin loss next to the TD loss [1].
         target_sync: pre-training steps between target-network copies [1].
-        dagger_rounds: after pre-training, rounds of DAgger: the greedy learner drives
-            ``dagger_episodes`` episodes, the controller labels them, and pre-training
-            goes on for ``pretrain_steps // 2`` steps on all transitions; a round whose
-            check passes ends them [rounds].
+        pretrain_learning_rate: Adam's learning rate during pre-training [1] (DQN
+            training then uses the DQN's own, usually smaller, so as not to undo it).
+        dagger_rounds: after pre-training, at most this many rounds of DAgger: the greedy
+            learner drives ``dagger_episodes`` episodes, the controller labels them, and
+            pre-training goes on for ``pretrain_steps // 2`` steps on all transitions.
+            The policy is checked after pre-training and after each round; ``patience``
+            passes in a row end the rounds and skip DQN training [rounds].
         dagger_episodes: episodes per DAgger round [episodes].
         check_interval: environment steps between early-stopping checks [steps].
         patience: consecutive passing checks that stop training [checks]; the check right
@@ -275,7 +278,8 @@ class FastParams:
     margin: float = 0.8
     margin_weight: float = 3.0
     target_sync: int = 100
-    dagger_rounds: int = 2
+    pretrain_learning_rate: float = 1e-3
+    dagger_rounds: int = 4
     dagger_episodes: int = 2
     check_interval: int = 1_000
     patience: int = 2
@@ -301,6 +305,8 @@ class FastParams:
                     raise InvalidOption(f"must be an integer in [{lo}, {hi}]", f"fast.{f.name}")
         if not 0.0 <= self.demo_noise <= 1.0:
             raise InvalidOption("must be in [0, 1]", "fast.demo_noise")
+        if not 0 < self.pretrain_learning_rate <= 1:
+            raise InvalidOption("must be in (0, 1]", "fast.pretrain_learning_rate")
         for name in ("margin", "margin_weight"):
             if getattr(self, name) < 0:
                 raise InvalidOption("must be non-negative", f"fast.{name}")

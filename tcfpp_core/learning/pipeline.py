@@ -324,8 +324,10 @@ class PlanResult:
 
     Attributes:
         reached_goal: tracking the planned path reaches the problem's goal.
-        plan_source: ``"final"``, ``"snapshot@N"`` (the policy that produced the plan), or
-            ``"none"`` when no policy's plan reaches the goal.
+        plan_source: ``"final"``, ``"snapshot@N"`` (the policy that produced the plan;
+            for the fast preset also ``"pretrained"`` or ``"dagger@k"``, the policy after
+            pre-training or after the k-th DAgger round), or ``"none"`` when no policy's
+            plan reaches the goal.
         planned_path: the plan's waypoints [m] (when ``plan_source`` is ``"none"``: the
             final policy's attempt).
         metrics: the tracked metrics of ``planned_path`` (L_path, N_co, N_cr per minute).
@@ -687,6 +689,7 @@ class _FastRun:
         self.demo_transitions = 0
         self.teacher_reached_goal = False
         self.checks = 0
+        self.rounds = 0
         self._stopper: Any = None
 
     def _env(self) -> Any:
@@ -701,8 +704,10 @@ class _FastRun:
             use_reference=p.use_reference,
         )
 
-    def check(self, model: Any, t: int) -> bool:
-        """Does the greedy policy's plan reach the goal no worse than the guide?"""
+    def check(self, model: Any, t: int, source: str | None = None) -> bool:
+        """Does the greedy policy's plan reach the goal no worse than the guide?
+
+        ``source`` labels the policy (default ``snapshot@t``)."""
         import copy
 
         from tcfpp_core.learning.rollout import plan_with_model
@@ -721,7 +726,7 @@ class _FastRun:
         if not rollout.reached_goal:
             return False
         tracking = evaluate_path(self.problem, rollout.path, p.track_sim).metrics
-        tried = Tried(f"snapshot@{t}", rollout, tracking)
+        tried = Tried(source or f"snapshot@{t}", rollout, tracking)
         if not tried.reaches_goal:
             return False
         self.passed[tried.source] = (tried, copy.deepcopy(model.policy.state_dict()))
@@ -748,12 +753,15 @@ class _FastRun:
         self.stage("pretraining")
         prefill_replay_buffer(model, demos)
         self.agreement = pretrain_q_network(model, demos, self.fast, seed=self.seed)
+        # Checks in a row: the pre-trained policy, then after each DAgger round; enough
+        # passes in a row and DQN training stops at its first step.
         self.stage("evaluating")
-        passed = self.check(model, 0)
+        passes = 1 if self.check(model, 0, "pretrained") else 0
         for k in range(self.fast.dagger_rounds):
-            if passed:
+            if passes >= self.fast.patience:
                 break
             self.stage("demonstrations")
+            self.rounds += 1
             more = self._dagger(model, seed=self.seed + 1 + k)
             demos = demos + more
             prefill_replay_buffer(model, more)
@@ -762,10 +770,10 @@ class _FastRun:
                 model, demos, self.fast, seed=self.seed + 1 + k, steps=self.fast.pretrain_steps // 2
             )
             self.stage("evaluating")
-            passed = self.check(model, 0)
+            passes = passes + 1 if self.check(model, 0, f"dagger@{k + 1}") else 0
         self.demo_transitions = len(demos)
-        if passed and self._stopper is not None:
-            self._stopper.passes = 1
+        if self._stopper is not None:
+            self._stopper.passes = passes
         self.stage("training")
 
     def _dagger(self, model: Any, seed: int) -> Any:
@@ -810,6 +818,7 @@ class _FastRun:
             "demo_transitions": self.demo_transitions,
             "teacher_reached_goal": self.teacher_reached_goal,
             "pretrain_agreement": self.agreement,
+            "dagger_rounds": self.rounds,
             "checks": self.checks,
             "passing_checks": list(self.passed),
             "stopped_early": self.stopped_early,

@@ -26,7 +26,7 @@ from tcfpp_core.learning.pipeline import PipelineParams
 __all__ = ["DEFAULT_PRESET", "FAST_DQN", "PRESETS", "preset_params"]
 
 FAST_DQN = DQNParams(
-    learning_rate=5e-4,
+    learning_rate=1e-4,
     gamma=0.9,
     buffer_size=50_000,
     batch_size=64,
@@ -40,7 +40,8 @@ FAST_DQN = DQNParams(
     fourier_octaves=6,
 )
 """DQN of the fast preset: Table 1's γ, a [64, 64] network on six octaves of Fourier
-features of the observation (:mod:`~.features`), at most 20,000 steps, little
+features of the observation (:mod:`~.features`), at most 20,000 steps, a learning rate a
+tenth of Table 1's (the policy is pre-trained; training only corrects it), little
 exploration (the pre-trained policy already follows the guide), learning from the first
 step (the replay buffer starts full of demonstrations) and a buffer large enough that
 none of them is overwritten."""
