@@ -4,7 +4,8 @@ For every problem of the chosen collections and every seed, one train-and-plan r
 preset (``fast`` by default), one at a time in this process, exactly as a service job runs
 it (:func:`~tcfpp_core.learning.pipeline.train_and_plan` with
 :func:`~tcfpp_core.learning.presets.preset_params`). Printed per run: wall time from the
-start of the job to the returned plan, whether the plan reaches the goal by tracking, its
+start of the job to the returned plan (and the process's CPU time, which a busy machine
+inflates less), whether the plan reaches the goal by tracking, its
 N_co and N_cr next to the tracked guide's, where the plan came from and how many training
 steps it took. Then per collection and in all: median and p95 wall time, % reached and %
 of cases no worse than the guide (N_co and N_cr both at most the guide's, reached or not
@@ -45,11 +46,12 @@ def _summary(label: str, runs: list[dict]) -> None:
     reached = float(np.mean([r["reached"] for r in runs]))
     nw = float(np.mean([r["no_worse"] for r in runs]))
     med, p95 = float(np.median(t)), float(np.percentile(t, 95))
+    cpu = np.array([r.get("cpu_s", np.nan) for r in runs], dtype=float)
     print(
         f"{label:10} runs {len(runs):3d} | median {med:6.1f} s (target/median "
         f"{TARGETS['median_s'] / med:4.1f}) | p95 {p95:6.1f} s (target/p95 "
         f"{TARGETS['p95_s'] / p95:4.1f}) | reached {100 * reached:5.1f} % | "
-        f"no worse than guide {100 * nw:5.1f} %"
+        f"no worse than guide {100 * nw:5.1f} % | CPU median {np.nanmedian(cpu):6.1f} s"
     )
 
 
@@ -67,7 +69,8 @@ def main() -> None:
         f"{params.dqn.total_timesteps} steps, seeds {args.seeds}"
     )
     print(
-        f"{'problem':16} {'seed':>4} {'wall s':>7} {'reached':>7} {'N_co':>6} {'N_cr':>6} "
+        f"{'problem':16} {'seed':>4} {'wall s':>7} {'cpu s':>6} {'reached':>7} {'N_co':>6} "
+        f"{'N_cr':>6} "
         f"{'g N_co':>6} {'g N_cr':>6} {'steps':>6} plan"
     )
     every: dict[str, list[dict]] = {}
@@ -88,9 +91,10 @@ def main() -> None:
                     every.setdefault(coll, []).append(done[(coll, name, seed, args.preset)])
                     continue
                 problem = load_problem(name)
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 plan = train_and_plan(problem, params, seed=seed)
                 wall = time.perf_counter() - t0
+                cpu = time.process_time() - c0
                 g = plan.guide_metrics
                 m = plan.metrics
                 nw = bool(plan.reached_goal and (g is None or no_worse_than(m, g)))
@@ -101,6 +105,7 @@ def main() -> None:
                     "seed": seed,
                     "preset": args.preset,
                     "wall_s": wall,
+                    "cpu_s": cpu,
                     "reached": plan.reached_goal,
                     "no_worse": nw,
                     "N_co": m.n_co_per_min,
@@ -114,7 +119,7 @@ def main() -> None:
                 gco = float("nan") if g is None else g.n_co_per_min
                 gcr = float("nan") if g is None else g.n_cr_per_min
                 print(
-                    f"{name:16} {seed:4d} {wall:7.1f} {plan.reached_goal!s:>7} "
+                    f"{name:16} {seed:4d} {wall:7.1f} {cpu:6.1f} {plan.reached_goal!s:>7} "
                     f"{m.n_co_per_min:6.1f} {m.n_cr_per_min:6.1f} {gco:6.1f} {gcr:6.1f} "
                     f"{steps:6d} {plan.plan_source}",
                     flush=True,
