@@ -44,6 +44,14 @@ class Keys:
         """String: ``<body sha256> <job id>`` for an Idempotency-Key of a tenant."""
         return f"{self.prefix}idem:{tenant}:{key_hash}"
 
+    def map(self, tenant: str, map_id: str) -> str:
+        """Hash: one stored map of a tenant (its import JSON, name, creation time)."""
+        return f"{self.prefix}tenant:{tenant}:map:{map_id}"
+
+    def tenant_maps(self, tenant: str) -> str:
+        """Sorted set (all scores 0): the tenant's map ids."""
+        return f"{self.prefix}tenant:{tenant}:maps"
+
     def mission(self, mission_id: str) -> str:
         """Hash: one mission record (its JSON, version and tenant; a leg's training job)."""
         return f"{self.prefix}mission:{mission_id}"
@@ -55,3 +63,15 @@ class Keys:
     def policy(self, policy_id: str) -> str:
         """Hash: one stored policy (zip bytes, sha256, metadata)."""
         return f"{self.prefix}policy:{policy_id}"
+
+    def tenant_policies(self, tenant: str) -> str:
+        """Sorted set: the tenant's policy ids, scored by expiry time (the quota's list)."""
+        return f"{self.prefix}tenant:{tenant}:policies"
+
+    def tenant_policy_bytes(self, tenant: str) -> str:
+        """Hash: policy id -> size in bytes, of the tenant's stored policies (the quota)."""
+        return f"{self.prefix}tenant:{tenant}:policy-bytes"
+
+    def checkpoint(self, job_id: str) -> str:
+        """Hash: a running job's latest training checkpoint (zip bytes, timesteps, lease)."""
+        return f"{self.prefix}checkpoint:{job_id}"

@@ -2,17 +2,19 @@
 
 The twenty problems of Table 2 were changed several times after results had been seen;
 from now on they are fixed, and so is the held-out set (``tools/mapgen/heldout.py``),
-which nothing is tuned on. Each problem's content hash (SHA-256 of its canonical JSON,
-:func:`~tcfpp_core.learning.train.problem_hash`, first 16 hex digits) is listed here; a
+which nothing is tuned on. Each problem file's content hash (SHA-256 of its JSON with
+sorted keys and no spaces, first 16 hex digits: :func:`content_hash`) is listed here; a
 generator change that moves a problem fails this test, and such a change needs new names.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
+
 import pytest
 
-from tcfpp_core.learning.train import problem_hash
-from tcfpp_core.maps import load_problem
+from tcfpp_core.maps import load_map_dict
 from tools.experiment.cases import COLLECTIONS
 
 FROZEN = {
@@ -41,9 +43,15 @@ FROZEN = {
 HELDOUT: dict[str, str] = {}
 
 
+def content_hash(name: str) -> str:
+    """The first 16 hex digits of the SHA-256 of the bundled file's JSON, keys sorted."""
+    text = json.dumps(load_map_dict(name), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+
+
 @pytest.mark.parametrize("name", sorted(FROZEN))
 def test_a_frozen_problem_keeps_its_content(name: str) -> None:
-    assert problem_hash(load_problem(name))[:16] == FROZEN[name]
+    assert content_hash(name) == FROZEN[name]
 
 
 def test_the_frozen_collection_is_exactly_the_twenty_problems() -> None:

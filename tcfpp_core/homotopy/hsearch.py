@@ -31,6 +31,7 @@ from __future__ import annotations
 import heapq
 import itertools
 import math
+import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import TypeAlias
@@ -38,7 +39,7 @@ from typing import TypeAlias
 import numpy as np
 
 from tcfpp_core._types import HSignature, Point, Polyline
-from tcfpp_core.exceptions import NoPath
+from tcfpp_core.exceptions import NoPath, TooComplex
 from tcfpp_core.homotopy.signature import concat_words, invert, segment_words
 from tcfpp_core.homotopy.visibility import (
     DEFAULT_QUAD_SEGS,
@@ -52,9 +53,11 @@ from tcfpp_core.problem import WorldMap
 __all__ = [
     "DEFAULT_MAX_EXPANSIONS",
     "DEFAULT_MAX_EXTRA",
+    "STATE_BYTES",
     "Adjacency",
     "ClassEnumerator",
     "ClassPath",
+    "TargetSearch",
     "enumerate_classes",
     "h_augmented_shortest_path",
     "shortest_path_in_class",
@@ -67,7 +70,25 @@ DEFAULT_MAX_EXPANSIONS = 100_000
 DEFAULT_MAX_EXTRA = 8
 """Letters a partial word may exceed the target by in :func:`h_augmented_shortest_path`."""
 
+STATE_BYTES = 360
+"""Estimated bytes [B] held by one pushed search state beyond its word (a heap entry of
+seven fields, its floats, direction and back-pointer tuples, its closed-set key); each
+letter of the state's word adds 8 more. The memory budget counts pushes at this price:
+CPython frees popped entries only when no child points back at them, so the count is a
+close upper bound of what the search holds."""
+
+_DEADLINE_EVERY = 256
+"""Expansions between two looks at the clock (a look costs about as much as one)."""
+
 _TAUT_TOL = 1e-9
+
+GRAPH_HEURISTIC_MIN_VERTICES = 256
+"""On graphs with more vertices than this, the A* heuristic is the shortest distance to the
+goal in the visibility graph itself, whatever the class (one Dijkstra run, scipy): a lower
+bound on every completion, hence admissible, and consistent, and far tighter than the
+straight line in a cluttered map, where thousands of (vertex, word) states are within a
+few centimetres of the optimum by the straight-line bound. On small maps the straight
+line is cheaper than the Dijkstra run it would save."""
 
 Adjacency: TypeAlias = list[list[tuple[int, float, HSignature]]]
 """``adj[u]`` lists ``(v, length [m], letters crossed going u -> v)``."""
@@ -112,6 +133,16 @@ class ClassEnumerator(Iterator[ClassPath]):
         bound: longest path of interest [m].
         max_expansions: search budget.
         with_paths: build each class's path (``False``: lengths only, ``path == ()``).
+        max_bytes: memory budget [B] of the search's states (:data:`STATE_BYTES` per
+            pushed state plus 8 per letter of its word); ``None``: unbounded.
+        deadline: ``time.monotonic()`` value past which the search stops; ``None``: none.
+
+    Raises:
+        TooComplex: from ``next()``, when the memory budget or the deadline is hit
+            (``limit`` is ``"max_search_bytes"`` or ``"deadline_s"``). Unlike the
+            expansion budget, which ends the enumeration (``budget_exhausted``), these
+            abort the whole computation: an answer past them would come too late or not
+            at all.
 
     Attributes:
         expansions: states expanded so far.
@@ -129,6 +160,8 @@ class ClassEnumerator(Iterator[ClassPath]):
         bound: float = math.inf,
         max_expansions: int = DEFAULT_MAX_EXPANSIONS,
         with_paths: bool = True,
+        max_bytes: int | None = None,
+        deadline: float | None = None,
     ) -> None:
         ts = graph.terminal(start)
         if ts is None:
@@ -146,6 +179,9 @@ class ClassEnumerator(Iterator[ClassPath]):
         self.expansions = 0
         self.budget_exhausted = False
         self.with_paths = with_paths
+        self.max_bytes = math.inf if max_bytes is None else int(max_bytes)
+        self.deadline = math.inf if deadline is None else float(deadline)
+        self.state_bytes = 0
         self._legs = math.dist(ts.point, ts.entry) + math.dist(tg.entry, tg.point)
         self._start = ts
         self._goal = tg
@@ -159,7 +195,10 @@ class ClassEnumerator(Iterator[ClassPath]):
         )
         self._pts = pts
         gx, gy = tg.entry
-        self._h = np.hypot(pts[:, 0] - gx, pts[:, 1] - gy).tolist()
+        euclid = np.hypot(pts[:, 0] - gx, pts[:, 1] - gy)
+        if n > GRAPH_HEURISTIC_MIN_VERTICES and tg.nbrs:
+            euclid = np.maximum(euclid, _graph_distances(graph, tg, n))
+        self._h = euclid.tolist()
         self._wedge = graph.wedge
         self._extra: dict[int, list[Edge]] = {}
         self._term_adj: dict[int, list[Edge]] = {self._s: [], self._t: []}
@@ -225,11 +264,18 @@ class ClassEnumerator(Iterator[ClassPath]):
         t_node = self._t
         push, pop = heapq.heappush, heapq.heappop
         tol = _TAUT_TOL
+        max_bytes = self.max_bytes
+        deadline = self.deadline
+        mem = self.state_bytes
         while heap:
             if self.expansions >= self.max_expansions:
                 self.budget_exhausted = True
                 heap.clear()
                 break
+            if mem > max_bytes or (
+                self.expansions % _DEADLINE_EVERY == 0 and time.monotonic() > deadline
+            ):
+                self._over_limit(mem)
             _f, g, _, node, h, din, parent = pop(heap)
             key = (node, h)
             if key in closed:
@@ -261,7 +307,9 @@ class ClassEnumerator(Iterator[ClassPath]):
                 if (v, h2) in closed:
                     continue
                 self._counter += 1
+                mem += STATE_BYTES + 8 * len(h2)
                 push(heap, (f2, g2, self._counter, v, h2, (dx, dy), record))
+            self.state_bytes = mem
             if node == t_node:
                 length = g + self._legs
                 if not self.with_paths:
@@ -274,6 +322,163 @@ class ClassEnumerator(Iterator[ClassPath]):
                 return ClassPath(concat_words(h, self._tail), tuple(pts), length)
         raise StopIteration
 
+    def _over_limit(self, mem: float) -> None:
+        """Raise the :class:`TooComplex` of the limit hit (memory first), states freed."""
+        self._abort()
+        if mem > self.max_bytes:
+            raise TooComplex(
+                f"the search would hold more than {self.max_bytes} bytes of states "
+                f"(after {self.expansions} expansions; limit max_search_bytes)",
+                limit="max_search_bytes",
+            )
+        raise TooComplex(
+            f"the planning deadline passed (after {self.expansions} expansions "
+            "of this enumeration; limit deadline_s)",
+            limit="deadline_s",
+        )
+
+    def _abort(self) -> None:
+        """Free the states at once (the caller may hold the enumerator a while longer)."""
+        self._heap.clear()
+        self._closed.clear()
+
+
+class TargetSearch(ClassEnumerator):
+    """The shortest start→goal path of one class ``target``, in few expansions.
+
+    The shortest path of a class is taut, and the letters a taut path crosses, read along
+    it, are already reduced: two adjacent crossings of one ray in opposite directions
+    would bound, with the ray between them, a region that no other ray enters (rays are
+    parallel and the crossings are adjacent), hence one without an obstacle, and
+    tightening the path across it would shorten it. So every prefix of that path carries
+    a *prefix* of the target word, and the search keeps only such states: a vertex and a
+    prefix length, ``O(V |target|)`` states instead of one per class. It yields at most one
+    path, of the target class; iterating it again ends. ``bound`` and ``max_expansions``
+    keep their meaning; nothing found (``StopIteration`` at once) means no path of that
+    class within the bound, unless ``budget_exhausted``.
+    """
+
+    def __init__(
+        self,
+        graph: VisibilityGraph,
+        start: Point,
+        goal: Point,
+        target: HSignature,
+        *,
+        bound: float = math.inf,
+        max_expansions: int = DEFAULT_MAX_EXPANSIONS,
+        with_paths: bool = True,
+        max_bytes: int | None = None,
+        deadline: float | None = None,
+    ) -> None:
+        super().__init__(
+            graph,
+            start,
+            goal,
+            bound=bound,
+            max_expansions=max_expansions,
+            with_paths=with_paths,
+            max_bytes=max_bytes,
+            deadline=deadline,
+        )
+        self.target = tuple(target)
+        # the word the walk entry_start -> entry_goal must carry
+        self._body = concat_words(self.target, invert(self._tail))
+        self._done = False
+
+    def __next__(self) -> ClassPath:
+        if self._done:
+            raise StopIteration
+        self._done = True
+        body = self._body
+        nb = len(body)
+        hh = self._h
+        n = self.graph.n_vertices
+        wedge = self._wedge
+        t_node = self._t
+        bound = self.bound
+        tol = _TAUT_TOL
+        push, pop = heapq.heappush, heapq.heappop
+        h0 = self._start.lead_word
+        if body[: len(h0)] != h0:
+            raise StopIteration
+        closed: set[tuple[int, int]] = set()
+        heap: list[tuple[float, float, int, int, int, tuple[float, float] | None, _Record | None]]
+        heap = [(hh[self._s], 0.0, 0, self._s, len(h0), None, None)]
+        counter = 0
+        max_bytes, deadline = self.max_bytes, self.deadline
+        mem = 0
+        while heap:
+            if self.expansions >= self.max_expansions:
+                self.budget_exhausted = True
+                break
+            if mem > max_bytes or (
+                self.expansions % _DEADLINE_EVERY == 0 and time.monotonic() > deadline
+            ):
+                heap.clear()
+                closed.clear()
+                self._over_limit(mem)
+            _f, g, _, node, k, din, parent = pop(heap)
+            if (node, k) in closed:
+                continue
+            closed.add((node, k))
+            self.expansions += 1
+            record = (node, parent)
+            if node == t_node and k == nb:
+                length = g + self._legs
+                if not self.with_paths:
+                    return ClassPath(self.target, (), length)
+                pts = self._path(record)
+                if self._start.entry != self._start.point:
+                    pts.insert(0, self._start.point)
+                if self._goal.entry != self._goal.point:
+                    pts.append(self._goal.point)
+                return ClassPath(self.target, tuple(pts), length)
+            check = node < n and din is not None
+            ix = iy = wx = wy = c_in = 0.0
+            if check:
+                assert din is not None
+                ix, iy = din
+                wx, wy = wedge[node]
+                c_in = ix * wy - iy * wx
+            for v, ln, w, dx, dy in self._edges(node):
+                k2 = k + len(w)
+                if k2 > nb or (w and body[k:k2] != w):
+                    continue
+                if check:
+                    turn = ix * dy - iy * dx
+                    if (turn > tol or turn < -tol) and (
+                        turn * c_in < -tol or turn * (dx * wy - dy * wx) < -tol
+                    ):
+                        continue
+                g2 = g + ln
+                f2 = g2 + hh[v]
+                if f2 > bound or (v, k2) in closed:
+                    continue
+                counter += 1
+                mem += STATE_BYTES
+                push(heap, (f2, g2, counter, v, k2, (dx, dy), record))
+        raise StopIteration
+
+
+def _graph_distances(graph: VisibilityGraph, goal: Terminal, n: int) -> np.ndarray:
+    """Shortest distance [m] from every vertex (and the two terminals) to the goal's entry
+    in ``graph`` plus the goal's edges, ignoring classes; ``inf`` where unreachable. The
+    start terminal's entry gets 0 (the Euclidean bound is kept for it by the caller)."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    rows, cols, vals = graph.edge_arrays
+    t = n + 1
+    k = len(goal.nbrs)
+    rows2 = np.concatenate((rows, np.full(k, t), np.asarray(goal.nbrs)))
+    cols2 = np.concatenate((cols, np.asarray(goal.nbrs), np.full(k, t)))
+    vals2 = np.concatenate((vals, np.asarray(goal.lengths), np.asarray(goal.lengths)))
+    mat = csr_matrix((vals2, (rows2, cols2)), shape=(n + 2, n + 2))
+    dist = np.asarray(dijkstra(mat, directed=False, indices=t), dtype=np.float64)
+    dist[n] = 0.0
+    return dist
+
 
 def enumerate_classes(
     wmap: WorldMap,
@@ -284,6 +489,8 @@ def enumerate_classes(
     bound: float = math.inf,
     quad_segs: int = DEFAULT_QUAD_SEGS,
     max_expansions: int = DEFAULT_MAX_EXPANSIONS,
+    max_bytes: int | None = None,
+    deadline: float | None = None,
 ) -> ClassEnumerator:
     """Homotopy classes of start→goal paths of a disc, each with its shortest path.
 
@@ -301,12 +508,22 @@ def enumerate_classes(
         bound: longest path of interest [m].
         quad_segs: disc approximation (``q`` edges per quarter circle).
         max_expansions: search budget; see :attr:`ClassEnumerator.budget_exhausted`.
+        max_bytes: memory budget [B]; see :class:`ClassEnumerator`.
+        deadline: ``time.monotonic()`` deadline; see :class:`ClassEnumerator`.
 
     Raises:
         NoPath: start or goal is blocked, or they are not connected.
     """
     graph = visibility_graph(wmap, radius, quad_segs)
-    return ClassEnumerator(graph, start, goal, bound=bound, max_expansions=max_expansions)
+    return ClassEnumerator(
+        graph,
+        start,
+        goal,
+        bound=bound,
+        max_expansions=max_expansions,
+        max_bytes=max_bytes,
+        deadline=deadline,
+    )
 
 
 def shortest_path_in_class(
@@ -319,6 +536,8 @@ def shortest_path_in_class(
     bound: float = math.inf,
     quad_segs: int = DEFAULT_QUAD_SEGS,
     max_expansions: int = DEFAULT_MAX_EXPANSIONS,
+    max_bytes: int | None = None,
+    deadline: float | None = None,
 ) -> Polyline:
     """The shortest start→goal path of a disc of ``radius`` [m] in class ``h_signature``.
 
@@ -328,14 +547,29 @@ def shortest_path_in_class(
             found), or start and goal are not connected.
     """
     target = tuple(int(x) for x in h_signature)
-    it = enumerate_classes(
-        wmap,
-        radius,
+    graph = visibility_graph(wmap, radius, quad_segs)
+    it: ClassEnumerator = TargetSearch(
+        graph,
+        start,
+        goal,
+        target,
+        bound=bound,
+        max_expansions=max_expansions,
+        max_bytes=max_bytes,
+        deadline=deadline,
+    )
+    for cp in it:
+        return cp.path
+    # Not found by the targeted search: enumerate the classes (a safety net; by the
+    # argument of TargetSearch it finds nothing more unless the budget ran out).
+    it = ClassEnumerator(
+        graph,
         start,
         goal,
         bound=bound,
-        quad_segs=quad_segs,
         max_expansions=max_expansions,
+        max_bytes=max_bytes,
+        deadline=deadline,
     )
     for cp in it:
         if cp.h_signature == target:

@@ -16,6 +16,11 @@ obstacle united with the sum of each edge). Hence:
 
 ``r = 0`` gives the raw obstacles in the map box (the space of a thin cable).
 
+A map with a free-space boundary (``map.boundary``, an imported occupancy grid's outer
+wall) is eroded by the same polygon: the boundary minus the sum of each of its edges with
+the ``4q``-gon, the exact Minkowski erosion, so a path of the eroded region keeps the disc
+inside the boundary.
+
 Shortest paths bend only at reflex vertices of the free space, and there tangentially,
 so the graph keeps those vertices and the bitangent segments between them that stay in
 the free space (Lozano-Pérez & Wesley 1979; the reduced visibility graph). Each edge
@@ -23,19 +28,24 @@ carries its h-signature word (:func:`~tcfpp_core.homotopy.signature.segment_word
 a search over (vertex, signature) states never recomputes crossings.
 
 Graphs are cached per (map, radius, q): the operator console queries one map repeatedly.
+The cache is bounded by an estimate of the graphs' bytes (:data:`GRAPH_CACHE_BYTES`), not by
+their number: one map of hundreds of obstacles weighs as much as a hundred small ones.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
 import threading
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cache, cached_property
 
+import cachetools
 import numpy as np
 import shapely
-from shapely.geometry import MultiPolygon
 from shapely.geometry import Point as ShapelyPoint
+from shapely.geometry import Polygon as ShapelyPolygon
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import nearest_points
 
@@ -45,11 +55,16 @@ from tcfpp_core.problem import WorldMap
 
 __all__ = [
     "DEFAULT_QUAD_SEGS",
+    "GRAPH_CACHE_BYTES",
+    "MIN_RADIUS",
     "Edge",
     "Terminal",
     "VisibilityGraph",
     "circumradius",
     "clear_graph_cache",
+    "erode_boundary",
+    "graph_cache_nbytes",
+    "graph_nbytes",
     "inflate_obstacle",
     "visibility_graph",
 ]
@@ -61,7 +76,22 @@ _EPS = 1e-9
 """Geometric tolerance [m]: the free space is grown by this much for visibility tests,
 so segments lying along an obstacle edge or through collinear vertices count as free."""
 
-_GRAPH_CACHE_SIZE = 64
+MIN_RADIUS = 1e-6
+"""Discs smaller than this [m] are treated as points (``r = 0``): growing obstacles by a
+radius far below the geometric tolerance ``_EPS`` only adds near-coincident vertices
+whose turns drown in rounding, and a radius of 1e-12 m must plan like one of 1e-9 m."""
+
+GRAPH_CACHE_BYTES = 256 * 1024 * 1024
+"""Most bytes [B] of graphs kept in the per-process cache (estimated: arrays, edges with
+their words, free-space coordinates); the least recently used graph goes first, and a
+graph larger than the whole cache is built but not kept."""
+
+
+_EDGE_BYTES = 232
+"""Estimated bytes [B] of one adjacency entry beyond its word (tuple, floats, int)."""
+
+_TERMINAL_CACHE_SIZE = 256
+"""Query points whose terminals a graph keeps (then it starts afresh)."""
 
 Edge = tuple[int, float, HSignature, float, float]
 """An adjacency entry: neighbour, length [m], h-signature word, unit direction (dx, dy)."""
@@ -157,11 +187,26 @@ class VisibilityGraph:
     # prepared geometry's index lazily on its first queries, and concurrent queries on one
     # prepared geometry crash the process, so every query on ``_test_region`` holds this.
     _geos_lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+    # Terminals are pure functions of (graph, point) and immutable: re-planning from the
+    # same start, base or goal on a cached graph reuses them (bounded, cleared when full).
+    _terminals: dict[Point, Terminal | None] = field(default_factory=dict, repr=False)
 
     @property
     def n_vertices(self) -> int:
         """Number of graph vertices."""
         return int(self.vertices.shape[0])
+
+    @cached_property
+    def edge_arrays(self) -> tuple[np.ndarray, np.ndarray, FloatArray]:
+        """The directed edges as arrays ``(from, to, length [m])`` (for scipy's graphs)."""
+        rows = [u for u, adj in enumerate(self.adjacency) for _ in adj]
+        cols = [e[0] for adj in self.adjacency for e in adj]
+        vals = [e[1] for adj in self.adjacency for e in adj]
+        return (
+            np.asarray(rows, dtype=np.int64),
+            np.asarray(cols, dtype=np.int64),
+            np.asarray(vals, dtype=np.float64),
+        )
 
     @property
     def n_edges(self) -> int:
@@ -199,7 +244,20 @@ class VisibilityGraph:
         return best[1], best[2]
 
     def terminal(self, p: Point) -> Terminal | None:
-        """Join ``p`` to the graph, or ``None`` if ``p`` is not in the free space."""
+        """Join ``p`` to the graph, or ``None`` if ``p`` is not in the free space (cached
+        per point, up to :data:`_TERMINAL_CACHE_SIZE` points per graph)."""
+        key = (float(p[0]), float(p[1]))
+        try:
+            return self._terminals[key]
+        except KeyError:
+            pass
+        term = self._terminal(key)
+        if len(self._terminals) >= _TERMINAL_CACHE_SIZE:
+            self._terminals.clear()
+        self._terminals[key] = term
+        return term
+
+    def _terminal(self, p: Point) -> Terminal | None:
         loc = self.locate(p)
         if loc is None:
             return None
@@ -280,44 +338,184 @@ def _reflex_vertices(
     )
 
 
-@lru_cache(maxsize=_GRAPH_CACHE_SIZE)
+def erode_boundary(shape: BaseGeometry, radius: float, quad_segs: int) -> BaseGeometry:
+    """The points of polygon ``shape`` whose ``4q``-gon of a disc of ``radius`` [m] lies in it.
+
+    For a convex, centrally symmetric ``P``: ``x + P`` lies in the polygon iff ``x`` does
+    and ``x + P`` meets no edge, i.e. ``x`` is outside every ``edge + P``.
+    """
+    if radius <= 0:
+        return shape
+    disc = _disc_polygon(radius, quad_segs)
+    verts = np.asarray(shape.exterior.coords)[:-1]
+    nxt = np.roll(verts, -1, axis=0)
+    pts = np.concatenate((verts[:, None, :] + disc[None], nxt[:, None, :] + disc[None]), axis=1)
+    hulls = shapely.convex_hull(shapely.multipoints(pts))
+    return shape.difference(shapely.union_all(hulls))
+
+
+def graph_nbytes(g: VisibilityGraph) -> int:
+    """Estimated memory [B] held by a graph (what the cache counts it at)."""
+    arrays = g.vertices.nbytes + g.prev_pts.nbytes + g.next_pts.nbytes + g.component.nbytes
+    edges = sum(_EDGE_BYTES + 8 * len(e[2]) for adj in g.adjacency for e in adj)
+    # free space and its grown copy for the visibility tests: 16 B a coordinate pair plus
+    # GEOS overhead and the prepared index, about 4x that
+    coords = 2 * 64 * int(shapely.get_num_coordinates(g.free))
+    return int(arrays + edges + coords + 160 * g.n_vertices + 4096)
+
+
+_graph_cache: cachetools.LRUCache[tuple[object, ...], VisibilityGraph] = cachetools.LRUCache(
+    maxsize=GRAPH_CACHE_BYTES, getsizeof=graph_nbytes
+)
+_graph_cache_lock = threading.Lock()
+
+
+def _tangent_pairs(
+    verts: FloatArray, prevs: FloatArray, nexts: FloatArray, comps: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Every pair ``(i, j)``, ``i < j``, of vertices of one component whose segment is
+    tangent at both ends (only those can carry a shortest path; the test of
+    :func:`_tangent_at`), in one compiled pass: no ``n^2`` pair array is built, the output
+    grows with the pairs kept (typically a few per cent)."""
+    n = verts.shape[0]
+    cap = max(16, 8 * n)
+    out_i = np.empty(cap, dtype=np.int64)
+    out_j = np.empty(cap, dtype=np.int64)
+    m = 0
+    for i in range(n - 1):
+        ux, uy = verts[i, 0], verts[i, 1]
+        pax, pay = prevs[i, 0] - ux, prevs[i, 1] - uy
+        nax, nay = nexts[i, 0] - ux, nexts[i, 1] - uy
+        for j in range(i + 1, n):
+            if comps[j] != comps[i]:
+                continue
+            dx, dy = verts[j, 0] - ux, verts[j, 1] - uy
+            tol = 1e-12 * (math.sqrt(dx * dx + dy * dy) + 1.0)
+            s1 = dx * pay - dy * pax
+            s2 = dx * nay - dy * nax
+            if not ((s1 >= -tol and s2 >= -tol) or (s1 <= tol and s2 <= tol)):
+                continue
+            vx, vy = verts[j, 0], verts[j, 1]
+            ex, ey = -dx, -dy
+            qax, qay = prevs[j, 0] - vx, prevs[j, 1] - vy
+            qnx, qny = nexts[j, 0] - vx, nexts[j, 1] - vy
+            t1 = ex * qay - ey * qax
+            t2 = ex * qny - ey * qnx
+            if not ((t1 >= -tol and t2 >= -tol) or (t1 <= tol and t2 <= tol)):
+                continue
+            if m == cap:
+                cap *= 2
+                grown_i = np.empty(cap, dtype=np.int64)
+                grown_j = np.empty(cap, dtype=np.int64)
+                grown_i[:m] = out_i[:m]
+                grown_j[:m] = out_j[:m]
+                out_i, out_j = grown_i, grown_j
+            out_i[m] = i
+            out_j[m] = j
+            m += 1
+    return out_i[:m], out_j[:m]
+
+
+_PROBES = (0.5, 0.25, 0.75, 0.125, 0.375, 0.625, 0.875)
+"""Fractions along a candidate segment tested as points before the segment itself."""
+
+_PAIR_BATCH = 65_536
+"""Segments tested for visibility per shapely call."""
+
+_COMPILED_PAIRS_MIN_VERTICES = 400
+"""From this many vertices on, the pair scan runs compiled (numba, cached on disk); below,
+numpy in blocks is as fast and spares the process numba's import."""
+
+
+@cache
+def _compiled_tangent_pairs() -> Callable[..., tuple[np.ndarray, np.ndarray]]:
+    from numba import njit  # only for large maps: the bundled ones never load numba here
+
+    compiled: Callable[..., tuple[np.ndarray, np.ndarray]] = njit(cache=True)(_tangent_pairs)
+    return compiled
+
+
+def _numpy_tangent_pairs(
+    verts: FloatArray, prevs: FloatArray, nexts: FloatArray, comps: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    n = verts.shape[0]
+    out_i: list[np.ndarray] = []
+    out_j: list[np.ndarray] = []
+    i = 0
+    while i < n - 1:
+        rows = max(1, min(n - 1 - i, 262_144 // n))
+        a = np.arange(i, i + rows)[:, None]
+        j = np.arange(n)[None, :]
+        ii, jj = np.nonzero((j > a) & (comps[j] == comps[a]))
+        ii = ii + i
+        i += rows
+        ok = _tangent_at(verts[ii], prevs[ii], nexts[ii], verts[jj]) & _tangent_at(
+            verts[jj], prevs[jj], nexts[jj], verts[ii]
+        )
+        out_i.append(ii[ok])
+        out_j.append(jj[ok])
+    if not out_i:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    return np.concatenate(out_i), np.concatenate(out_j)
+
+
+def _candidate_pairs(
+    verts: FloatArray, prevs: FloatArray, nexts: FloatArray, comps: np.ndarray
+) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """The tangent pairs, in batches for the visibility test; memory ``O(n + pairs)``."""
+    args = (
+        np.ascontiguousarray(verts, dtype=np.float64),
+        np.ascontiguousarray(prevs, dtype=np.float64),
+        np.ascontiguousarray(nexts, dtype=np.float64),
+        np.ascontiguousarray(comps, dtype=np.int64),
+    )
+    if verts.shape[0] >= _COMPILED_PAIRS_MIN_VERTICES:
+        ii, jj = _compiled_tangent_pairs()(*args)
+    else:
+        ii, jj = _numpy_tangent_pairs(*args)
+    for k in range(0, ii.size, _PAIR_BATCH):
+        yield ii[k : k + _PAIR_BATCH], jj[k : k + _PAIR_BATCH]
+
+
 def _build(wmap: WorldMap, radius: float, quad_segs: int) -> VisibilityGraph:
     r = radius
-    box = shapely.box(r, r, wmap.width - r, wmap.height - r)
+    box: BaseGeometry = shapely.box(r, r, wmap.width - r, wmap.height - r)
+    if wmap.boundary_shape is not None:
+        box = box.intersection(erode_boundary(wmap.boundary_shape, r, quad_segs))
     grown = [inflate_obstacle(s, r, quad_segs) for s in wmap.shapes]
     blocked = shapely.union_all(grown) if grown else shapely.Polygon()
     free = box.difference(blocked) if not blocked.is_empty else box
-    if isinstance(free, MultiPolygon):
-        parts = tuple(free.geoms)
-    elif free.is_empty:
-        parts = ()
-    else:
-        parts = (free,)
-    parts = tuple(p for p in parts if p.area > 0)
+    # a Polygon, a MultiPolygon or (after the boundary's intersection) a collection
+    parts = tuple(
+        p for p in shapely.get_parts(free) if isinstance(p, ShapelyPolygon) and p.area > 0
+    )
     verts, prevs, nexts, comps = _reflex_vertices(parts)
     test_region = free.buffer(_EPS, join_style="mitre") if parts else free
     shapely.prepare(test_region)
     n = verts.shape[0]
     adjacency: list[list[Edge]] = [[] for _ in range(n)]
     if n > 1:
-        ii, jj = np.triu_indices(n, k=1)
-        same = comps[ii] == comps[jj]
-        ii, jj = ii[same], jj[same]
-        ok = _tangent_at(verts[ii], prevs[ii], nexts[ii], verts[jj]) & _tangent_at(
-            verts[jj], prevs[jj], nexts[jj], verts[ii]
-        )
-        ii, jj = ii[ok], jj[ok]
-        lines = shapely.linestrings(np.stack((verts[ii], verts[jj]), axis=1))
-        vis = np.asarray(shapely.covers(test_region, lines), dtype=bool)
-        ii, jj = ii[vis], jj[vis]
-        lengths = np.hypot(*(verts[jj] - verts[ii]).T)
-        words = segment_words(verts[ii], verts[jj], wmap.anchors)
-        unit = (verts[jj] - verts[ii]) / np.maximum(lengths, 1e-300)[:, None]
-        for i, j, ln, w, (dx, dy) in zip(
-            ii.tolist(), jj.tolist(), lengths.tolist(), words, unit.tolist(), strict=True
-        ):
-            adjacency[i].append((j, ln, w, dx, dy))
-            adjacency[j].append((i, ln, tuple(-x for x in reversed(w)), -dx, -dy))
+        for ii, jj in _candidate_pairs(verts, prevs, nexts, comps):
+            # A cheap necessary condition first: a few points along the segment lie in
+            # the region (point queries on the prepared region are far cheaper than a
+            # segment's cover test, and most long candidate segments fail them).
+            a, b = verts[ii], verts[jj]
+            keep = np.ones(ii.size, dtype=bool)
+            for t in _PROBES:
+                p = a + t * (b - a)
+                keep &= shapely.intersects_xy(test_region, p[:, 0], p[:, 1])
+            ii, jj = ii[keep], jj[keep]
+            lines = shapely.linestrings(np.stack((verts[ii], verts[jj]), axis=1))
+            vis = np.asarray(shapely.covers(test_region, lines), dtype=bool)
+            ii, jj = ii[vis], jj[vis]
+            lengths = np.hypot(*(verts[jj] - verts[ii]).T)
+            words = segment_words(verts[ii], verts[jj], wmap.anchors)
+            unit = (verts[jj] - verts[ii]) / np.maximum(lengths, 1e-300)[:, None]
+            for i, j, ln, w, (dx, dy) in zip(
+                ii.tolist(), jj.tolist(), lengths.tolist(), words, unit.tolist(), strict=True
+            ):
+                adjacency[i].append((j, ln, w, dx, dy))
+                adjacency[j].append((i, ln, tuple(-x for x in reversed(w)), -dx, -dy))
     da = prevs - verts
     dc = nexts - verts
     wedge_arr = (
@@ -350,9 +548,27 @@ def visibility_graph(
         radius: disc radius [m]; 0 for the raw obstacles (a thin cable).
         quad_segs: disc approximation, ``q`` edges per quarter circle (``q >= 1``).
     """
-    return _build(wmap, float(radius), int(quad_segs))
+    r = float(radius)
+    key = (wmap, 0.0 if r < MIN_RADIUS else r, int(quad_segs))
+    with _graph_cache_lock:
+        g = _graph_cache.get(key)
+    if g is not None:
+        return g
+    # Built outside the lock: two threads asking for one new graph may both build it
+    # (same result), but a slow build never blocks the look-ups of other maps.
+    g = _build(*key)  # type: ignore[arg-type]
+    with _graph_cache_lock, contextlib.suppress(ValueError):  # ValueError: larger than all
+        _graph_cache[key] = g
+    return g
+
+
+def graph_cache_nbytes() -> int:
+    """Estimated bytes [B] held by the graph cache now."""
+    with _graph_cache_lock:
+        return int(_graph_cache.currsize)
 
 
 def clear_graph_cache() -> None:
     """Drop every cached graph (for cold-start benchmarks)."""
-    _build.cache_clear()
+    with _graph_cache_lock:
+        _graph_cache.clear()

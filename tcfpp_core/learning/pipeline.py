@@ -554,6 +554,7 @@ def train_and_plan(
     progress: Callable[[TrainingProgress], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
     progress_interval_s: float = 1.0,
+    checkpointing: Mapping[str, Any] | None = None,
 ) -> PlanResult:
     """Plan ``problem`` with a newly trained policy (see the module doc for the stages).
 
@@ -567,6 +568,9 @@ def train_and_plan(
             ``progress_interval_s`` during training.
         should_stop: polled during training; true raises :class:`TrainingStopped`.
         progress_interval_s: wall time between progress reports [s].
+        checkpointing: ``train_dqn``'s checkpoint arguments (``checkpoint_dir``,
+            ``checkpoint_interval_s``, ``on_checkpoint``, ``max_checkpoint_buffer_bytes``,
+            ``resume_from``), passed on as they are.
 
     Raises:
         InfeasibleGoal: no homotopy class fits the cable (field ``goal``).
@@ -602,6 +606,7 @@ def train_and_plan(
         progress=progress,
         should_stop=should_stop,
         progress_interval_s=progress_interval_s,
+        **dict(checkpointing or {}),
         before_learning=fast.before_learning if fast is not None else None,
         callbacks=fast.callbacks() if fast is not None else (),
     )
