@@ -165,6 +165,8 @@ BAD_TRAINING = [
     ({"torch_threads": 8}, "training.torch_threads"),
     ({"total_timesteps": "many"}, "training.total_timesteps"),
     ({"buffer_size": 10**9}, "training.buffer_size"),
+    ({"preset": "quick"}, "training.preset"),
+    ({"preset": "paper", "fourier_octaves": 99}, "training.fourier_octaves"),
 ]
 
 

@@ -20,8 +20,16 @@ from tools.mapgen.scenario1 import _start_heading, build_all
 SCENARIO1 = [f"{fam}-{i}" for fam in FAMILIES for i in range(1, 6)]
 
 
+def _heldout() -> set[str]:
+    """Names of the held-out problems (``data/heldout/``, their own generator and tests)."""
+    folder = resources.files("tcfpp_core.maps").joinpath("data", "heldout")
+    if not folder.is_dir():
+        return set()
+    return {e.name[:-5] for e in folder.iterdir() if e.name.endswith(".json")}
+
+
 def test_fifteen_scenario1_maps_in_paper_order() -> None:
-    infos = [i for i in list_maps() if i.scenario == 1]
+    infos = [i for i in list_maps() if i.scenario == 1 and i.name not in _heldout()]
     assert [i.name for i in infos] == SCENARIO1
     assert [i.family for i in infos] == [n.rsplit("-", 1)[0] for n in SCENARIO1]
     assert all(i.description for i in infos)
@@ -41,7 +49,7 @@ def test_map_info_is_frozen() -> None:
 
 
 def test_scenario2_files_are_listed_with_their_family() -> None:
-    s2 = [i for i in list_maps() if i.scenario == 2]
+    s2 = [i for i in list_maps() if i.scenario == 2 and i.name not in _heldout()]
     folder = resources.files("tcfpp_core.maps").joinpath("data", "scenario2")
     on_disk = (
         sorted(e.name[:-5] for e in folder.iterdir() if e.name.endswith(".json"))
@@ -173,7 +181,7 @@ def test_load_map_dict_returns_a_fresh_copy() -> None:
     assert len(load_map_dict("dots-1")["map"]["obstacles"]) == 9
 
 
-@pytest.mark.parametrize("name", ["dots-0", "dots-6", "nope", "", "../problem", "DOTS-1"])
+@pytest.mark.parametrize("name", ["dots-0", "dots-99", "nope", "", "../problem", "DOTS-1"])
 def test_unknown_name(name: str) -> None:
     for fn in (load_map_dict, load_problem):
         with pytest.raises(InvalidOption) as info:

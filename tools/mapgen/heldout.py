@@ -279,24 +279,40 @@ def _hard(i: int) -> tuple[dict[str, Any], dict[str, Any]]:
     raise RuntimeError(f"no harder leg for complex-{i}")  # pragma: no cover
 
 
+def _scenario1() -> list[dict[str, Any]]:
+    return (
+        [_dots(i) for i in range(6, 11)]
+        + [_two_bars(i) for i in range(6, 11)]
+        + [_complex(i) for i in range(6, 11)]
+    )
+
+
+def _scenario2(s1: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    sources = [d for d in s1 if d["name"].startswith(("dots-", "complex-"))]
+    return [build_scenario2(d["name"], source=problem_from_dict(d)) for d in sources]
+
+
+def _hard_all() -> list[dict[str, Any]]:
+    return [p for i in range(11, 16) for p in _hard(i)]
+
+
 def build_all() -> list[dict[str, Any]]:
-    """Every held-out problem, Scenario 1 maps first."""
-    s1 = [_dots(i) for i in range(6, 11)] + [_two_bars(i) for i in range(6, 11)]
-    cx = [_complex(i) for i in range(6, 11)]
-    s2 = [
-        build_scenario2(d["name"], source=problem_from_dict(d))
-        for d in s1[:5] + cx  # dots-6..10, complex-6..10
-    ]
-    hard = [_hard(i) for i in range(11, 16)]
-    return s1 + cx + [h[0] for h in hard] + s2 + [h[1] for h in hard]
+    """Every held-out problem: the Scenario 1 maps, their Scenario 2 legs, then the harder
+    group's maps and legs."""
+    s1 = _scenario1()
+    return s1 + _scenario2(s1) + _hard_all()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Write (or with ``--check`` compare) ``maps/data/heldout/<name>.json``."""
+    """Write (or with ``--check`` compare) ``maps/data/heldout/<name>.json``, each part as
+    soon as it is built."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
     ap.add_argument("--check", action="store_true", help="compare, do not write")
     args = ap.parse_args(argv)
-    stale = write_or_check(build_all(), _DATA, check=args.check)
+    s1 = _scenario1()
+    stale = write_or_check(s1, _DATA, check=args.check)
+    stale += write_or_check(_scenario2(s1), _DATA, check=args.check)
+    stale += write_or_check(_hard_all(), _DATA, check=args.check)
     if stale:
         sys.stderr.write(f"stale held-out files: {', '.join(stale)}\n")
         return 1
