@@ -14,7 +14,7 @@ import json
 
 import pytest
 
-from tcfpp_core.maps import load_map_dict
+from tcfpp_core.maps import load_map_dict, load_problem
 from tools.experiment.cases import COLLECTIONS
 
 FROZEN = {
@@ -57,3 +57,26 @@ def test_a_frozen_problem_keeps_its_content(name: str) -> None:
 def test_the_frozen_collection_is_exactly_the_twenty_problems() -> None:
     names = [n for group in COLLECTIONS["frozen"].values() for n in group]
     assert len(names) == 20 and set(names) == set(FROZEN)
+
+
+@pytest.mark.parametrize("name", sorted(HELDOUT))
+def test_a_heldout_problem_keeps_its_content(name: str) -> None:
+    assert content_hash(name) == HELDOUT[name]
+
+
+def test_the_heldout_collection_is_twenty_new_problems_of_the_same_groups() -> None:
+    held = COLLECTIONS["heldout"]
+    assert list(held) == list(COLLECTIONS["frozen"])  # the same four groups
+    names = [n for group in held.values() for n in group]
+    assert len(names) == 20 and not set(names) & set(FROZEN)
+    assert set(names) <= set(HELDOUT)
+    for name in names:
+        p = load_problem(name)
+        assert p.scenario == (2 if name.endswith("-s2") else 1)
+
+
+def test_the_heldout_scenario1_maps_match_their_generator() -> None:
+    from tools.mapgen.heldout import _scenario1
+
+    for data in _scenario1():
+        assert load_map_dict(data["name"]) == json.loads(json.dumps(data))

@@ -78,8 +78,13 @@ _QUIET_STEPS = 5
 _CABLE_FACTOR = 1.3
 _DATA = BUNDLED_DATA / "heldout"
 _TRIES = 400
-_HARD_CANDIDATES = 120
+_HARD_CANDIDATES = 150
 """Goals tried per source map of the harder group before the next map is drawn."""
+
+_HARD_OVER_CABLE = 4.0
+"""Most route length over the laid cable in the harder group [m] (0.5 m in the others):
+a route that runs beside the deployed cable for a while is where the paper's Scenario 2
+contacts come from."""
 
 
 def _sides(rng: np.random.Generator) -> tuple[Point, Point, Point]:
@@ -268,6 +273,8 @@ def _hard(i: int) -> tuple[dict[str, Any], dict[str, Any]]:
                 source=problem_from_dict(s1),
                 accept=hard_leg_ok,
                 limit=_HARD_CANDIDATES,
+                max_over_cable=_HARD_OVER_CABLE,
+                shuffle_seed=SEED_BASE + 300 + i,
                 note=(
                     " Harder group: a leg of 11-19 m whose deployed cable touches obstacles "
                     "on the way, not at the start."
@@ -308,11 +315,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     soon as it is built."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
     ap.add_argument("--check", action="store_true", help="compare, do not write")
+    ap.add_argument(
+        "--parts", nargs="+", choices=["s1", "s2", "hard"], default=["s1", "s2", "hard"]
+    )
     args = ap.parse_args(argv)
+    stale: list[str] = []
     s1 = _scenario1()
-    stale = write_or_check(s1, _DATA, check=args.check)
-    stale += write_or_check(_scenario2(s1), _DATA, check=args.check)
-    stale += write_or_check(_hard_all(), _DATA, check=args.check)
+    if "s1" in args.parts:
+        stale += write_or_check(s1, _DATA, check=args.check)
+    if "s2" in args.parts:
+        stale += write_or_check(_scenario2(s1), _DATA, check=args.check)
+    if "hard" in args.parts:
+        stale += write_or_check(_hard_all(), _DATA, check=args.check)
     if stale:
         sys.stderr.write(f"stale held-out files: {', '.join(stale)}\n")
         return 1

@@ -53,6 +53,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from shapely.geometry import LineString
 from shapely.geometry import Point as ShapelyPoint
 from shapely.ops import substring
@@ -175,6 +176,8 @@ def build_scenario2(
     out_name: str | None = None,
     note: str = "",
     limit: int | None = None,
+    max_over_cable: float = _MAX_OVER_CABLE,
+    shuffle_seed: int | None = None,
 ) -> dict[str, Any]:
     """The Scenario 2 problem JSON generated from the bundled Scenario 1 map ``name``.
 
@@ -186,6 +189,10 @@ def build_scenario2(
         out_name: the problem's name (default ``<name>-s2``).
         note: a sentence added to the description.
         limit: try at most this many goals (farthest first); ``None``: all of them.
+        max_over_cable: most route length over the laid cable [m] (the harder group lets
+            the route run along the cable for longer).
+        shuffle_seed: try the goals in a random order drawn from this seed instead of
+            farthest first (so that ``limit`` goals spread over the map).
 
     Raises:
         InvalidProblem: the Scenario 1 tracking did not reach its goal, or no next goal
@@ -207,7 +214,11 @@ def build_scenario2(
     base["cable"]["nodes"] = [[_round(a), _round(b)] for a, b in cable]
     # the deployed cable may exceed nothing: keep the Scenario 1 cable length
     staged = problem_from_dict({**base, "goal": {"x": p1.start.x, "y": p1.start.y}})
-    for gx, gy in _candidates(staged, staged.cable.nodes or cable)[:limit]:
+    goals = _candidates(staged, staged.cable.nodes or cable)
+    if shuffle_seed is not None:
+        order = np.random.default_rng(shuffle_seed).permutation(len(goals))
+        goals = [goals[int(k)] for k in order]
+    for gx, gy in goals[:limit]:
         data = {**base, "goal": {"x": gx, "y": gy}}
         data["description"] = (
             f"Scenario 2 from {name}: start pose and deployed cable are the final state of a "
@@ -223,7 +234,7 @@ def build_scenario2(
         except TcfppError:
             continue
         width = prob.robot.radius + _OVER_CABLE_WIDTH
-        if route is None or _route_over_cable(route, cable, width) > _MAX_OVER_CABLE:
+        if route is None or _route_over_cable(route, cable, width) > max_over_cable:
             continue
         try:
             faced = _face_route(prob, route)
