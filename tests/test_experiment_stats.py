@@ -146,3 +146,19 @@ def test_a_learner_row_completes_a_run(tmp_path: Path) -> None:
         "dots-2.default.t300000.s0",
         "dots-1.default.tcfpp-fast.t20000.s0",
     }
+
+
+def test_guide_rows_are_added_to_runs_recorded_without_one(tmp_path: Path) -> None:
+    from tools.experiment.harness import add_guide_rows, read_rows
+
+    csv_path = tmp_path / "runs.csv"
+    key = "two-bars-1.default.t300000.s0"
+    _append(
+        csv_path, [dict(_row(key, "tcfpp", True, 0.0, 0.0), group="s1-two-bars", timesteps=300000)]
+    )
+    assert add_guide_rows(csv_path) == 1
+    guide = [r for r in read_rows(csv_path) if r["method"] == "guide"]
+    assert len(guide) == 1 and guide[0]["key"] == key and not guide[0]["error"]
+    # the guide of two-bars-1 reaches the goal by tracking, without contacts
+    assert guide[0]["tracking_reached_goal"] == "True" and float(guide[0]["N_co"]) == 0.0
+    assert add_guide_rows(csv_path) == 0  # once only

@@ -40,7 +40,23 @@ FROZEN = {
     "complex-5-s2": "9425093270ee0040",
 }
 
-HELDOUT: dict[str, str] = {}
+HELDOUT = {
+    "complex-10": "4280898718aff75f",
+    "complex-6": "33371bff7635c1c8",
+    "complex-7": "232b60aeb435480f",
+    "complex-8": "77958d965ddaec8d",
+    "complex-9": "0119b132b3c6df04",
+    "dots-10": "b2b82a6866062f80",
+    "dots-6": "2a92cfb9d424c188",
+    "dots-7": "f61d1be5d058c6a0",
+    "dots-8": "4eee35babd197a8b",
+    "dots-9": "1ed315705723cbc5",
+    "two-bars-10": "abea4676900bcfa5",
+    "two-bars-6": "0d4e0837e2c174ae",
+    "two-bars-7": "ce5882feb87f553a",
+    "two-bars-8": "b7d6b2a51da3235c",
+    "two-bars-9": "898220678ef42ae2",
+}
 
 
 def content_hash(name: str) -> str:

@@ -3,7 +3,8 @@
 ``run`` trains TCFPP and plans both baselines on every case (resuming: runs already in the
 CSV are skipped), in ``--jobs`` parallel processes with a progress bar, then writes the
 report. ``report`` rewrites ``table2.md`` (and ``table3.md``/``targets.txt``) and the
-Fig. 6-style PNGs from the CSV. ``status`` prints what is done as JSON.
+Fig. 6-style PNGs from the CSV. ``status`` prints what is done as JSON. ``guide-rows``
+adds the guide's row (tracked alone, no learning) to the runs recorded before it had one.
 
 Example (the full experiment, one seed): ``python -m tools.experiment run --jobs 2``
 (``./dev experiment run --jobs 2``). Bad arguments exit with code 2 and one line on
@@ -26,7 +27,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Register the command's arguments."""
-    parser.add_argument("action", choices=["run", "report", "status"])
+    parser.add_argument("action", choices=["run", "report", "status", "guide-rows"])
     parser.add_argument(
         "--groups",
         nargs="+",
@@ -208,6 +209,11 @@ def run(args: argparse.Namespace) -> int:
     csv_path = out / "runs.csv"
     if args.action == "report":
         print_json(_report(args))
+        return 0
+    if args.action == "guide-rows":
+        from tools.experiment.harness import add_guide_rows
+
+        print_json({"added": add_guide_rows(csv_path)})
         return 0
     specs = _specs(args)
     if args.action == "status":

@@ -21,9 +21,9 @@ from typing import Any
 
 from tcfpp_core.exceptions import InvalidOption
 from tools.experiment.cases import LEARNERS, RunSpec
-from tools.experiment.run import CSV_FIELDS, run_spec
+from tools.experiment.run import CSV_FIELDS, guide_row, run_spec
 
-__all__ = ["completed_keys", "pending_specs", "read_rows", "run_experiment"]
+__all__ = ["add_guide_rows", "completed_keys", "pending_specs", "read_rows", "run_experiment"]
 
 
 def read_rows(csv_path: Path) -> list[dict[str, str]]:
@@ -62,6 +62,34 @@ def _append(csv_path: Path, rows: list[dict[str, Any]]) -> None:
         for row in rows:
             writer.writerow({k: row.get(k, "") for k in CSV_FIELDS})
         fh.flush()
+
+
+def spec_of(row: dict[str, str]) -> RunSpec:
+    """The :class:`RunSpec` of a CSV row (its learner read from the key)."""
+    parts = row["key"].split(".")
+    learner = parts[2] if len(parts) == 5 and parts[2] in LEARNERS else "tcfpp"
+    return RunSpec(
+        row["group"],
+        row["map"],
+        int(row["seed"]),
+        row.get("variant") or "default",
+        int(row["timesteps"]),
+        learner,
+    )
+
+
+def add_guide_rows(csv_path: Path) -> int:
+    """Append a ``guide`` row to every finished run that has none; returns how many."""
+    rows = read_rows(csv_path)
+    have = {r["key"] for r in rows if r.get("method") == "guide" and not r.get("error")}
+    todo = [
+        r
+        for r in rows
+        if r.get("method") in LEARNERS and not r.get("error") and r["key"] not in have
+    ]
+    for r in todo:
+        _append(csv_path, [guide_row(spec_of(r))])
+    return len(todo)
 
 
 def _worker_init() -> None:

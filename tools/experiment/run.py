@@ -22,7 +22,7 @@ from typing import Any
 from tcfpp_core._types import HSignature, Polyline
 from tools.experiment.cases import RunSpec
 
-__all__ = ["CSV_FIELDS", "pipeline_params", "run_spec"]
+__all__ = ["CSV_FIELDS", "guide_row", "pipeline_params", "run_spec"]
 
 CSV_FIELDS = (
     "key",
@@ -91,6 +91,33 @@ def pipeline_params(spec: RunSpec) -> Any:
     if spec.guide_margin is not None:
         out = replace(out, guide=replace(out.guide, margin=spec.guide_margin))
     return out
+
+
+def guide_row(spec: RunSpec) -> dict[str, Any]:
+    """The ``guide`` row of a run: the run's guide (its variant's margin) tracked alone with
+    its tracking settings; the same as the row :func:`run_spec` writes, without training.
+    For the runs recorded before the guide had a row of its own."""
+    from tcfpp_core.learning.pipeline import _prepare
+    from tcfpp_core.maps import load_problem
+
+    params = pipeline_params(spec)
+    base = {
+        "key": spec.key,
+        "group": spec.group,
+        "map": spec.map_name,
+        "variant": spec.variant,
+        "seed": spec.seed,
+        "timesteps": spec.timesteps,
+        "method": "guide",
+    }
+    try:
+        problem = load_problem(spec.map_name)
+        prep = _prepare(problem, params)
+        row = dict(base, scenario=problem.scenario)
+        row.update(_metrics_row(problem, prep.guide, params.track_sim))
+        return row
+    except Exception as exc:
+        return dict(base, error=f"{type(exc).__name__}: {exc}")
 
 
 def run_spec(spec: RunSpec, out_dir: Path, policy_dir: Path) -> tuple[list[dict[str, Any]], dict]:

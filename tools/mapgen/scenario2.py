@@ -216,8 +216,8 @@ def build_scenario2(
     staged = problem_from_dict({**base, "goal": {"x": p1.start.x, "y": p1.start.y}})
     goals = _candidates(staged, staged.cable.nodes or cable)
     if shuffle_seed is not None:
-        order = np.random.default_rng(shuffle_seed).permutation(len(goals))
-        goals = [goals[int(k)] for k in order]
+        perm = np.random.default_rng(shuffle_seed).permutation(len(goals))
+        goals = [goals[int(k)] for k in perm]
     for gx, gy in goals[:limit]:
         data = {**base, "goal": {"x": gx, "y": gy}}
         data["description"] = (
