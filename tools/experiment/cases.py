@@ -50,7 +50,9 @@ HARD_GROUPS: dict[str, tuple[str, ...]] = {
     "s2-hard": tuple(f"complex-{i}-s2" for i in range(11, 16)),
 }
 """The harder Scenario 2 group: legs of 11–19 m whose deployed cable touches obstacles on
-the way but not at the start, so that the guide alone has contacts."""
+the way but not at the start, so that the guide alone has contacts. Its problems come from
+``python -m tools.mapgen.heldout --parts hard`` and are not bundled yet: running this
+collection fails with "unknown map" until they are."""
 
 COLLECTIONS: dict[str, dict[str, tuple[str, ...]]] = {
     "frozen": GROUPS,
