@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from tcfpp_core.exceptions import InvalidOption
+from tcfpp_core.learning.guide import GuideParams
 from tcfpp_core.learning.params import DQNParams
 from tcfpp_core.learning.pipeline import (
     PipelineParams,
@@ -104,7 +105,12 @@ def test_every_setting_is_in_the_policy_metadata(room_plan: tuple) -> None:
     assert p["train_sim"]["goal_tolerance"] == 0.5
     assert p["track_sim"]["goal_tolerance"] == 0.25
     assert p["reference"] == "guide" and p["eval_interval"] == 500
-    assert p["guide"] == {"margin": 0.5, "weight": 4.0, "resolution": 0.1}
+    assert p["guide"] == {
+        "margin": 0.5,
+        "weight": 4.0,
+        "resolution": 0.1,
+        "max_states": GuideParams().max_states,
+    }
     assert p["dqn"]["total_timesteps"] == 2000 and p["dqn"]["net_arch"] == [8]
     assert p["simplify_tolerance"] == 0.1 and p["keep_snapshots"] == 3
     assert PipelineParams.from_dict(p) == TINY
