@@ -199,3 +199,76 @@ def test_cli_import_then_reference_path_on_the_warehouse(tmp_path: Path) -> None
     assert res["reference_path"][0] == pytest.approx(list(start))
     assert res["reference_path"][-1] == pytest.approx(list(goal))
     assert res["clearance"]["below_margin"] == []
+
+
+def test_cli_import_map_reads_json_grids_and_names_the_bad_field(tmp_path: Path) -> None:
+    grid = {
+        "header": {"frame_id": "odom"},
+        "info": {
+            "resolution": 0.1,
+            "width": 20,
+            "height": 10,
+            "origin": {"position": {"x": 1.0, "y": 2.0}, "orientation": {"z": 0.0, "w": 1.0}},
+        },
+        "data": [0] * 200,
+    }
+    grid["data"][5 * 20 + 10] = 100  # one occupied cell, row 5 from the origin, column 10
+    good = tmp_path / "grid.json"
+    good.write_text(json.dumps(grid))
+    r = tcfpp("import-map", str(good))
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["map"]["frame"] == {"frame_id": "odom", "origin": [1.0, 2.0, 0.0]}
+    assert out["obstacles"][0]["anchor"] == pytest.approx([1.0 + 1.05, 2.0 + 0.55])
+    grid["data"] = grid["data"][:-1]
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(grid))
+    r = tcfpp("import-map", str(bad))
+    assert r.returncode == 2 and r.stdout == ""
+    assert len(r.stderr.strip().splitlines()) == 1 and r.stderr.startswith("error: data:")
+
+
+def test_an_evaluation_answers_in_the_map_frame() -> None:
+    from services.planning import evaluate
+
+    turned = SANDBOX_YAML.replace(
+        "origin: [-10.000000, -10.000000, 0.000000]", "origin: [3.0, -2.0, 0.6]"
+    )
+    plain_map = import_map_server(SANDBOX_YAML, SANDBOX_PGM).map
+    turned_map = import_map_server(turned, SANDBOX_PGM).map
+    c, s = math.cos(0.6), math.sin(0.6)
+
+    def to_turned(p: tuple[float, float]) -> list[float]:
+        gx, gy = p[0] + 10.0, p[1] + 10.0
+        return [3.0 + c * gx - s * gy, -2.0 + s * gx + c * gy]
+
+    goal = PILLAR_GOALS[1]
+    a = compute_reference_path(problem_from_dict({**_problem(goal), "map": plain_map}))
+    assert a.reference_path is not None
+    plain = evaluate(
+        {**_problem(goal), "map": plain_map},
+        [list(p) for p in a.to_dict()["reference_path"]],
+        max_obstacles=200,
+        max_path_points=10_000,
+        record_trace=True,
+    )
+    data = _problem(tuple(to_turned(goal)))  # type: ignore[arg-type]
+    data["start"] = dict(zip("xy", to_turned(START), strict=True))
+    data["cable"] = {"base": to_turned((-1.6, -1.6)), "length": 12.0}
+    path = [to_turned((x, y)) for x, y in a.to_dict()["reference_path"]]
+    out = evaluate(
+        {**data, "map": turned_map},
+        path,
+        max_obstacles=200,
+        max_path_points=10_000,
+        record_trace=True,
+    )
+    assert out["metrics"]["reached_goal"] is True
+    assert out["metrics"]["steps"] == plain["metrics"]["steps"]
+    fx, fy, fth = out["metrics"]["final_pose"]
+    px, py, pth = plain["metrics"]["final_pose"]
+    assert [fx, fy] == pytest.approx(to_turned((px, py)), abs=1e-6)
+    assert math.remainder(fth - (pth + 0.6), 2 * math.pi) == pytest.approx(0.0, abs=1e-6)
+    assert out["final_cable"][0] == pytest.approx(to_turned((-1.6, -1.6)), abs=1e-6)
+    last = out["trace"]["steps"][-1]
+    assert last["pose"][:2] == pytest.approx([fx, fy], abs=1e-5)

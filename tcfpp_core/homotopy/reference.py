@@ -61,7 +61,12 @@ from tcfpp_core.homotopy.hsearch import (
     shortest_path_in_class,
 )
 from tcfpp_core.homotopy.signature import concat, h_signature
-from tcfpp_core.homotopy.visibility import DEFAULT_QUAD_SEGS, VisibilityGraph, visibility_graph
+from tcfpp_core.homotopy.visibility import (
+    DEFAULT_QUAD_SEGS,
+    MIN_RADIUS,
+    VisibilityGraph,
+    visibility_graph,
+)
 from tcfpp_core.problem import Frame, Problem
 
 __all__ = [
@@ -388,6 +393,7 @@ class _CableOracle:
         self._limits = limits
         self._feasibility: _CableLengths | None = None
         self._report: _CableLengths | None = None
+        self._limits = limits
 
     @property
     def feasibility(self) -> _CableLengths:
@@ -654,19 +660,28 @@ def compute_reference_path(
         TooComplex: ``params.max_search_bytes`` or ``params.deadline_s`` was hit.
     """
     params = params or HomotopyParams()
+    deadline = None if params.deadline_s is None else time.monotonic() + params.deadline_s
     result = _yen(problem, params) if params.method == "yen" else _default(problem, params)
-    return _draw(problem, params, result)
+    return _draw(problem, params, result, deadline)
 
 
 def _in_class(
-    problem: Problem, params: HomotopyParams, h: HSignature, length: float, margins: list[float]
+    problem: Problem,
+    params: HomotopyParams,
+    h: HSignature,
+    length: float,
+    margins: list[float],
+    deadline: float | None,
 ) -> tuple[Polyline, float] | None:
     """The shortest path of class ``h`` for the first of ``radius + m`` (``m`` in
     ``margins``) that has one, and that ``m``."""
     r = problem.robot.radius
     for m in margins:
         try:
-            graph = visibility_graph(problem.map, r + m, min(params.quad_segs, _DRAW_QUAD_SEGS))
+            # a radius below MIN_RADIUS is a point, as for the class search: a robot of
+            # 1e-12 m and one of 1e-7 m draw on one graph
+            drawn_r = (0.0 if r < MIN_RADIUS else r) + m
+            graph = visibility_graph(problem.map, drawn_r, min(params.quad_segs, _DRAW_QUAD_SEGS))
             found = next(
                 TargetSearch(
                     graph,
@@ -675,6 +690,8 @@ def _in_class(
                     h,
                     bound=2.0 * length + 4.0 * (r + m) + 1.0,
                     max_expansions=params.max_expansions,
+                    max_bytes=params.max_search_bytes,
+                    deadline=deadline,
                 ),
                 None,
             )
@@ -686,7 +703,10 @@ def _in_class(
 
 
 def _draw(
-    problem: Problem, params: HomotopyParams, result: ReferencePathResult
+    problem: Problem,
+    params: HomotopyParams,
+    result: ReferencePathResult,
+    deadline: float | None = None,
 ) -> ReferencePathResult:
     """The chosen class drawn with the clearance, its guide and the clearance report."""
     from tcfpp_core.geometry.clearance import clearance_field
@@ -699,12 +719,14 @@ def _draw(
     h, length = result.h_signature, result.length or path_length(result.reference_path)
     path, kept = result.reference_path, 0.0
     if c > 0:
-        drawn = _in_class(problem, params, h, length, [c])
+        drawn = _in_class(problem, params, h, length, [c], deadline)
         if drawn is not None:
             path, kept = drawn
     g = params.guide_margin
     guide_drawn = (
-        _in_class(problem, params, h, length, [kept + g, kept + g / 2.0]) if g > 0 else None
+        _in_class(problem, params, h, length, [kept + g, kept + g / 2.0], deadline)
+        if g > 0
+        else None
     )
     guide = guide_drawn[0] if guide_drawn is not None else path
     r = problem.robot.radius

@@ -356,6 +356,9 @@ def _draw_world(ax: Axes, wmap: WorldMap, rays: bool, fs: float) -> None:
 
     w, h = wmap.width, wmap.height
     ax.add_patch(MplRectangle((0, 0), w, h, fill=False, lw=2.0, ec="black", zorder=5))
+    for piece in wmap.wall_pieces:  # beyond the free-space boundary: wall
+        coords = list(piece.exterior.coords)
+        ax.add_patch(MplPolygon(coords, closed=True, fc="0.7", ec="none", zorder=2))
     if wmap.boundary:  # an imported map's outer wall, inside the world box
         wall = MplPolygon(wmap.boundary, closed=True, fill=False, lw=1.6, ec="black")
         wall.set_zorder(5)
@@ -373,7 +376,7 @@ def _draw_world(ax: Axes, wmap: WorldMap, rays: bool, fs: float) -> None:
         if rays:
             ax.plot(
                 [anchor[0], anchor[0]],
-                [anchor[1], h],
+                [anchor[1], min(h, getattr(anchor, "top", h))],
                 ls="--",
                 lw=0.8,
                 color="tab:cyan",
@@ -528,10 +531,14 @@ def _frame_axes(ax: Axes, problem: Problem, title: str | None, fs: float) -> Non
 
 
 def _frame_world(ax: Axes, wmap: WorldMap, title: str, fs: float) -> None:
-    """Limits (the map with a 2 % border), equal aspect, labels [m], grid and title."""
-    w, h = wmap.width, wmap.height
-    ax.set_xlim(-0.02 * w, 1.02 * w)
-    ax.set_ylim(-0.02 * h, 1.02 * h)
+    """Limits (the map, or its free-space boundary if any, with a 2 % border), equal
+    aspect, labels [m], grid and title."""
+    x0, y0, x1, y1 = 0.0, 0.0, wmap.width, wmap.height
+    if wmap.boundary_shape is not None:
+        x0, y0, x1, y1 = wmap.boundary_shape.bounds
+    dx, dy = 0.02 * (x1 - x0), 0.02 * (y1 - y0)
+    ax.set_xlim(x0 - dx, x1 + dx)
+    ax.set_ylim(y0 - dy, y1 + dy)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]", fontsize=fs)
     ax.set_ylabel("y [m]", fontsize=fs)
