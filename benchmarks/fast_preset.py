@@ -4,12 +4,15 @@ For every problem of the chosen collections and every seed, one train-and-plan r
 preset (``fast`` by default), one at a time in this process, exactly as a service job runs
 it (:func:`~tcfpp_core.learning.pipeline.train_and_plan` with
 :func:`~tcfpp_core.learning.presets.preset_params`). Printed per run: wall time from the
-start of the job to the returned plan, whether the plan reaches the goal by tracking, its
+start of the job to the returned plan (and the process's CPU time, which a busy machine
+inflates less), whether the plan reaches the goal by tracking, its
 N_co and N_cr next to the tracked guide's, where the plan came from and how many training
 steps it took. Then per collection and in all: median and p95 wall time, % reached and %
 of cases no worse than the guide (N_co and N_cr both at most the guide's, reached or not
 counting as worse). The targets are a median ≤ 30 s, p95 ≤ 90 s, ≥ 95 % reached and
-≥ 95 % no worse; the ratios to them are printed, and ``--jsonl`` keeps every run.
+≥ 95 % no worse; the ratios to them are printed. ``--jsonl`` keeps every run and makes the
+benchmark resumable: runs already in the file (same collection, problem, seed and preset)
+are not run again but count in the summary.
 
     ./dev bench fast_preset [--collections frozen heldout] [--seeds 0 1] [--preset fast]
         [--maps dots-1 ...] [--jsonl runs.jsonl]
@@ -24,6 +27,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -42,11 +46,12 @@ def _summary(label: str, runs: list[dict]) -> None:
     reached = float(np.mean([r["reached"] for r in runs]))
     nw = float(np.mean([r["no_worse"] for r in runs]))
     med, p95 = float(np.median(t)), float(np.percentile(t, 95))
+    cpu = np.array([r.get("cpu_s", np.nan) for r in runs], dtype=float)
     print(
         f"{label:10} runs {len(runs):3d} | median {med:6.1f} s (target/median "
         f"{TARGETS['median_s'] / med:4.1f}) | p95 {p95:6.1f} s (target/p95 "
         f"{TARGETS['p95_s'] / p95:4.1f}) | reached {100 * reached:5.1f} % | "
-        f"no worse than guide {100 * nw:5.1f} %"
+        f"no worse than guide {100 * nw:5.1f} % | CPU median {np.nanmedian(cpu):6.1f} s"
     )
 
 
@@ -64,10 +69,17 @@ def main() -> None:
         f"{params.dqn.total_timesteps} steps, seeds {args.seeds}"
     )
     print(
-        f"{'problem':16} {'seed':>4} {'wall s':>7} {'reached':>7} {'N_co':>6} {'N_cr':>6} "
+        f"{'problem':16} {'seed':>4} {'wall s':>7} {'cpu s':>6} {'reached':>7} {'N_co':>6} "
+        f"{'N_cr':>6} "
         f"{'g N_co':>6} {'g N_cr':>6} {'steps':>6} plan"
     )
     every: dict[str, list[dict]] = {}
+    done: dict[tuple[str, str, int, str], dict] = {}
+    if args.jsonl and Path(args.jsonl).exists():
+        for line in Path(args.jsonl).read_text(encoding="utf-8").splitlines():
+            if line.strip():
+                r = json.loads(line)
+                done[(r["collection"], r["map"], int(r["seed"]), r["preset"])] = r
     out = open(args.jsonl, "a", encoding="utf-8") if args.jsonl else None  # noqa: SIM115
     for coll in args.collections:
         names = [n for group in COLLECTIONS[coll].values() for n in group]
@@ -75,10 +87,14 @@ def main() -> None:
             names = [n for n in names if n in args.maps]
         for seed in args.seeds:
             for name in names:
+                if (coll, name, seed, args.preset) in done:
+                    every.setdefault(coll, []).append(done[(coll, name, seed, args.preset)])
+                    continue
                 problem = load_problem(name)
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 plan = train_and_plan(problem, params, seed=seed)
                 wall = time.perf_counter() - t0
+                cpu = time.process_time() - c0
                 g = plan.guide_metrics
                 m = plan.metrics
                 nw = bool(plan.reached_goal and (g is None or no_worse_than(m, g)))
@@ -89,6 +105,7 @@ def main() -> None:
                     "seed": seed,
                     "preset": args.preset,
                     "wall_s": wall,
+                    "cpu_s": cpu,
                     "reached": plan.reached_goal,
                     "no_worse": nw,
                     "N_co": m.n_co_per_min,
@@ -102,7 +119,7 @@ def main() -> None:
                 gco = float("nan") if g is None else g.n_co_per_min
                 gcr = float("nan") if g is None else g.n_cr_per_min
                 print(
-                    f"{name:16} {seed:4d} {wall:7.1f} {plan.reached_goal!s:>7} "
+                    f"{name:16} {seed:4d} {wall:7.1f} {cpu:6.1f} {plan.reached_goal!s:>7} "
                     f"{m.n_co_per_min:6.1f} {m.n_cr_per_min:6.1f} {gco:6.1f} {gcr:6.1f} "
                     f"{steps:6d} {plan.plan_source}",
                     flush=True,

@@ -2,17 +2,19 @@
 
 The twenty problems of Table 2 were changed several times after results had been seen;
 from now on they are fixed, and so is the held-out set (``tools/mapgen/heldout.py``),
-which nothing is tuned on. Each problem's content hash (SHA-256 of its canonical JSON,
-:func:`~tcfpp_core.learning.train.problem_hash`, first 16 hex digits) is listed here; a
+which nothing is tuned on. Each problem file's content hash (SHA-256 of its JSON with
+sorted keys and no spaces, first 16 hex digits: :func:`content_hash`) is listed here; a
 generator change that moves a problem fails this test, and such a change needs new names.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
+
 import pytest
 
-from tcfpp_core.learning.train import problem_hash
-from tcfpp_core.maps import load_problem
+from tcfpp_core.maps import load_map_dict, load_problem
 from tools.experiment.cases import COLLECTIONS
 
 FROZEN = {
@@ -38,14 +40,69 @@ FROZEN = {
     "complex-5-s2": "9425093270ee0040",
 }
 
-HELDOUT: dict[str, str] = {}
+HELDOUT = {
+    "complex-10-s2": "df711933affed958",
+    "complex-10": "4280898718aff75f",
+    "complex-6-s2": "e186a7af6b29917f",
+    "complex-6": "33371bff7635c1c8",
+    "complex-7-s2": "808d5ad95dddf156",
+    "complex-7": "232b60aeb435480f",
+    "complex-8-s2": "7df7c49124d1e397",
+    "complex-8": "77958d965ddaec8d",
+    "complex-9-s2": "1a35f8851cf2ed0f",
+    "complex-9": "0119b132b3c6df04",
+    "dots-10-s2": "bf02aeb54ddb0216",
+    "dots-10": "b2b82a6866062f80",
+    "dots-6-s2": "a7de243c53062043",
+    "dots-6": "2a92cfb9d424c188",
+    "dots-7-s2": "39e68f8b4bfa2152",
+    "dots-7": "f61d1be5d058c6a0",
+    "dots-8-s2": "94df0137ee8d4293",
+    "dots-8": "4eee35babd197a8b",
+    "dots-9-s2": "13e30e74e9b17ff0",
+    "dots-9": "1ed315705723cbc5",
+    "two-bars-10": "abea4676900bcfa5",
+    "two-bars-6": "0d4e0837e2c174ae",
+    "two-bars-7": "ce5882feb87f553a",
+    "two-bars-8": "b7d6b2a51da3235c",
+    "two-bars-9": "898220678ef42ae2",
+}
+
+
+def content_hash(name: str) -> str:
+    """The first 16 hex digits of the SHA-256 of the bundled file's JSON, keys sorted."""
+    text = json.dumps(load_map_dict(name), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
 
 
 @pytest.mark.parametrize("name", sorted(FROZEN))
 def test_a_frozen_problem_keeps_its_content(name: str) -> None:
-    assert problem_hash(load_problem(name))[:16] == FROZEN[name]
+    assert content_hash(name) == FROZEN[name]
 
 
 def test_the_frozen_collection_is_exactly_the_twenty_problems() -> None:
     names = [n for group in COLLECTIONS["frozen"].values() for n in group]
     assert len(names) == 20 and set(names) == set(FROZEN)
+
+
+@pytest.mark.parametrize("name", sorted(HELDOUT))
+def test_a_heldout_problem_keeps_its_content(name: str) -> None:
+    assert content_hash(name) == HELDOUT[name]
+
+
+def test_the_heldout_collection_is_twenty_new_problems_of_the_same_groups() -> None:
+    held = COLLECTIONS["heldout"]
+    assert list(held) == list(COLLECTIONS["frozen"])  # the same four groups
+    names = [n for group in held.values() for n in group]
+    assert len(names) == 20 and not set(names) & set(FROZEN)
+    assert set(names) <= set(HELDOUT)
+    for name in names:
+        p = load_problem(name)
+        assert p.scenario == (2 if name.endswith("-s2") else 1)
+
+
+def test_the_heldout_scenario1_maps_match_their_generator() -> None:
+    from tools.mapgen.heldout import _scenario1
+
+    for data in _scenario1():
+        assert load_map_dict(data["name"]) == json.loads(json.dumps(data))

@@ -78,8 +78,13 @@ _QUIET_STEPS = 5
 _CABLE_FACTOR = 1.3
 _DATA = BUNDLED_DATA / "heldout"
 _TRIES = 400
-_HARD_CANDIDATES = 120
+_HARD_CANDIDATES = 150
 """Goals tried per source map of the harder group before the next map is drawn."""
+
+_HARD_OVER_CABLE = 4.0
+"""Most route length over the laid cable in the harder group [m] (0.5 m in the others):
+a route that runs beside the deployed cable for a while is where the paper's Scenario 2
+contacts come from."""
 
 
 def _sides(rng: np.random.Generator) -> tuple[Point, Point, Point]:
@@ -268,6 +273,8 @@ def _hard(i: int) -> tuple[dict[str, Any], dict[str, Any]]:
                 source=problem_from_dict(s1),
                 accept=hard_leg_ok,
                 limit=_HARD_CANDIDATES,
+                max_over_cable=_HARD_OVER_CABLE,
+                shuffle_seed=SEED_BASE + 300 + i,
                 note=(
                     " Harder group: a leg of 11-19 m whose deployed cable touches obstacles "
                     "on the way, not at the start."
@@ -279,24 +286,47 @@ def _hard(i: int) -> tuple[dict[str, Any], dict[str, Any]]:
     raise RuntimeError(f"no harder leg for complex-{i}")  # pragma: no cover
 
 
+def _scenario1() -> list[dict[str, Any]]:
+    return (
+        [_dots(i) for i in range(6, 11)]
+        + [_two_bars(i) for i in range(6, 11)]
+        + [_complex(i) for i in range(6, 11)]
+    )
+
+
+def _scenario2(s1: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    sources = [d for d in s1 if d["name"].startswith(("dots-", "complex-"))]
+    return [build_scenario2(d["name"], source=problem_from_dict(d)) for d in sources]
+
+
+def _hard_all() -> list[dict[str, Any]]:
+    return [p for i in range(11, 16) for p in _hard(i)]
+
+
 def build_all() -> list[dict[str, Any]]:
-    """Every held-out problem, Scenario 1 maps first."""
-    s1 = [_dots(i) for i in range(6, 11)] + [_two_bars(i) for i in range(6, 11)]
-    cx = [_complex(i) for i in range(6, 11)]
-    s2 = [
-        build_scenario2(d["name"], source=problem_from_dict(d))
-        for d in s1[:5] + cx  # dots-6..10, complex-6..10
-    ]
-    hard = [_hard(i) for i in range(11, 16)]
-    return s1 + cx + [h[0] for h in hard] + s2 + [h[1] for h in hard]
+    """Every held-out problem: the Scenario 1 maps, their Scenario 2 legs, then the harder
+    group's maps and legs."""
+    s1 = _scenario1()
+    return s1 + _scenario2(s1) + _hard_all()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Write (or with ``--check`` compare) ``maps/data/heldout/<name>.json``."""
+    """Write (or with ``--check`` compare) ``maps/data/heldout/<name>.json``, each part as
+    soon as it is built."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
     ap.add_argument("--check", action="store_true", help="compare, do not write")
+    ap.add_argument(
+        "--parts", nargs="+", choices=["s1", "s2", "hard"], default=["s1", "s2", "hard"]
+    )
     args = ap.parse_args(argv)
-    stale = write_or_check(build_all(), _DATA, check=args.check)
+    stale: list[str] = []
+    s1 = _scenario1()
+    if "s1" in args.parts:
+        stale += write_or_check(s1, _DATA, check=args.check)
+    if "s2" in args.parts:
+        stale += write_or_check(_scenario2(s1), _DATA, check=args.check)
+    if "hard" in args.parts:
+        stale += write_or_check(_hard_all(), _DATA, check=args.check)
     if stale:
         sys.stderr.write(f"stale held-out files: {', '.join(stale)}\n")
         return 1
