@@ -6,9 +6,15 @@ another directory's ``conftest`` module.
 
 from __future__ import annotations
 
+import socket
+import subprocess
+import sys
 import time
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
+
+import httpx
 
 ROOT = Path(__file__).resolve().parents[2]
 REDIS_HOST, REDIS_PORT = "127.0.0.1", 6379
@@ -62,3 +68,47 @@ def wait_for(client: Any, job_id: str, pred: Any, timeout_s: float = 120.0, **kw
             return job
         time.sleep(0.2)
     raise AssertionError(f"timed out waiting for job {job_id}: {job}")
+
+
+def free_port() -> int:
+    """A TCP port free on 127.0.0.1 now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def start_serve(
+    env: Mapping[str, str], port: int, log: Path, *, ready: str = "/healthz", timeout_s: float = 60
+) -> subprocess.Popen[bytes]:
+    """``tcfpp serve`` (``python -m cli.main serve``) with exactly ``env``, its output in
+    ``log``, once ``ready`` answers 200 on ``port``; fails the test with the log's tail if it
+    exits or is not ready within ``timeout_s``."""
+    with log.open("ab") as out:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "cli.main", "serve"],
+            cwd=ROOT,
+            env=dict(env),
+            stdout=out,
+            stderr=subprocess.STDOUT,
+        )
+    deadline = time.monotonic() + timeout_s
+    while True:
+        assert proc.poll() is None, log.read_text()[-3000:]
+        try:
+            if httpx.get(f"http://127.0.0.1:{port}{ready}", timeout=3).status_code == 200:
+                return proc
+        except httpx.HTTPError:
+            pass
+        if time.monotonic() > deadline:
+            proc.kill()
+            raise AssertionError(f"tcfpp serve not ready: {log.read_text()[-3000:]}")
+        time.sleep(0.2)
+
+
+def stop_serve(proc: subprocess.Popen[bytes], timeout_s: float = 20) -> None:
+    """SIGTERM, then SIGKILL after ``timeout_s``."""
+    proc.terminate()
+    try:
+        proc.wait(timeout_s)
+    except subprocess.TimeoutExpired:
+        proc.kill()

@@ -13,11 +13,6 @@ from __future__ import annotations
 
 import os
 import shutil
-import signal
-import socket
-import subprocess
-import sys
-import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -25,7 +20,7 @@ from urllib.parse import urlsplit
 
 import httpx
 import pytest
-from service_helpers import ROOT, TEST_TIMINGS
+from service_helpers import ROOT, TEST_TIMINGS, free_port, start_serve, stop_serve
 
 pytestmark = pytest.mark.service
 
@@ -39,45 +34,17 @@ def _chromium() -> str:
     return exe
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
 def _serve(tmp: Path, **extra_env: str) -> Iterator[str]:
     """The base URL of a ``tcfpp serve`` in embedded mode (its own Redis and worker)."""
-    port, log = _free_port(), tmp / "serve.log"
+    port, log = free_port(), tmp / "serve.log"
     env = {k: v for k, v in os.environ.items() if not k.startswith("TCFPP_")}
     env.update(TEST_TIMINGS, TCFPP_DATA_DIR=str(tmp / "data"), TCFPP_PORT=str(port))
     env.update(extra_env)
-    with log.open("ab") as out:
-        proc = subprocess.Popen(
-            [sys.executable, "-m", "cli.main", "serve"],
-            cwd=ROOT,
-            env=env,
-            stdout=out,
-            stderr=subprocess.STDOUT,
-        )
-    base = f"http://127.0.0.1:{port}"
+    proc = start_serve(env, port, log, ready="/readyz", timeout_s=120)
     try:
-        deadline = time.monotonic() + 120
-        while True:
-            assert proc.poll() is None, log.read_text()[-3000:]
-            try:
-                if httpx.get(base + "/readyz", timeout=3).status_code == 200:
-                    break
-            except httpx.HTTPError:
-                pass
-            assert time.monotonic() < deadline, log.read_text()[-3000:]
-            time.sleep(0.3)
-        yield base
+        yield f"http://127.0.0.1:{port}"
     finally:
-        proc.send_signal(signal.SIGTERM)
-        try:
-            proc.wait(60)
-        except subprocess.TimeoutExpired:
-            proc.kill()
+        stop_serve(proc, 60)
 
 
 @pytest.fixture(scope="module")

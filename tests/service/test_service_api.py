@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -13,7 +12,7 @@ from typing import Any
 
 import httpx
 import pytest
-from service_helpers import ROOT, TINY_PROBLEM, tiny_training, wait_for
+from service_helpers import ROOT, TINY_PROBLEM, free_port, tiny_training, wait_for
 
 from tcfpp_core.learning.params import DQNParams
 
@@ -162,12 +161,6 @@ def test_list_newest_first_filter_and_opaque_page_tokens(make_client: Any, ctx: 
     _assert_problem(r, 422)
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
 def _uvicorn(env: dict[str, str], port: int) -> subprocess.Popen[bytes]:
     proc = subprocess.Popen(
         [sys.executable, "-m", "uvicorn", "--factory", "api.app:create_app",
@@ -191,7 +184,7 @@ def _uvicorn(env: dict[str, str], port: int) -> subprocess.Popen[bytes]:
 def test_job_records_survive_an_api_process_restart(
     service_env: dict[str, str], worker: Any
 ) -> None:
-    port = _free_port()
+    port = free_port()
     api = _uvicorn(service_env, port)
     base = f"http://127.0.0.1:{port}"
     try:
@@ -200,7 +193,7 @@ def test_job_records_survive_an_api_process_restart(
     finally:
         api.send_signal(signal.SIGKILL)  # no clean shutdown at all
         api.wait(10)
-    port2 = _free_port()
+    port2 = free_port()
     api2 = _uvicorn(service_env, port2)
     try:
         with httpx.Client(base_url=f"http://127.0.0.1:{port2}", timeout=30) as c2:

@@ -20,9 +20,7 @@ import contextlib
 import json
 import os
 import re
-import socket
 import subprocess
-import sys
 import threading
 import time
 from collections.abc import Iterator
@@ -33,7 +31,7 @@ from typing import Any
 import httpx
 import psutil
 import pytest
-from service_helpers import ROOT
+from service_helpers import free_port, start_serve, stop_serve
 
 from tcfpp_core.maps import load_map_dict
 from tools.attacks import many_squares, regular_polygons, wound_cable
@@ -51,12 +49,6 @@ API_RSS_BOUND = 400 * 2**20
 TREE_RSS_BOUND = 2560 * 2**20
 LIGHT_BOUND_S = 2.0
 REFUSAL_BOUND_S = 3.0
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 @dataclass
@@ -108,7 +100,7 @@ class PeakRss(threading.Thread):
 
 @pytest.fixture(scope="module")
 def serve(service_env: dict[str, str], tmp_path_factory: pytest.TempPathFactory) -> Iterator[Serve]:
-    port = _free_port()
+    port = free_port()
     log = tmp_path_factory.mktemp("attacks") / "serve.log"
     env = {k: v for k, v in os.environ.items() if not k.startswith("TCFPP_")}
     env.update(
@@ -119,35 +111,14 @@ def serve(service_env: dict[str, str], tmp_path_factory: pytest.TempPathFactory)
         TCFPP_TASK_TIMEOUT_S=str(TASK_TIMEOUT_S),
         TCFPP_LIGHT_WORKERS="2",
     )
-    with log.open("ab") as out:
-        proc = subprocess.Popen(
-            [sys.executable, "-m", "cli.main", "serve"],
-            cwd=ROOT,
-            env=env,
-            stdout=out,
-            stderr=subprocess.STDOUT,
-        )
+    proc = start_serve(env, port, log)
     url = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 60
-    while True:
-        assert proc.poll() is None, log.read_text()[-3000:]
-        try:
-            if httpx.get(url + "/healthz", timeout=2).status_code == 200:
-                break
-        except httpx.HTTPError:
-            pass
-        assert time.monotonic() < deadline, log.read_text()[-3000:]
-        time.sleep(0.2)
     s = Serve(proc, url, log)
     with s.client() as c:  # warm both light workers
         for _ in range(4):
             assert c.post("/v1/reference-paths", json=DOTS).status_code == 200
     yield s
-    proc.terminate()
-    try:
-        proc.wait(20)
-    except subprocess.TimeoutExpired:
-        proc.kill()
+    stop_serve(proc)
     assert "Traceback" not in log.read_text(), log.read_text()[-3000:]
 
 

@@ -14,7 +14,6 @@ import hashlib
 import os
 import re
 import signal
-import socket
 import subprocess
 import sys
 import threading
@@ -27,7 +26,7 @@ from typing import Any
 import httpx
 import pytest
 import redis
-from service_helpers import ROOT, TEST_TIMINGS, TINY_PROBLEM, tiny_training
+from service_helpers import ROOT, TEST_TIMINGS, TINY_PROBLEM, free_port, tiny_training
 
 pytestmark = pytest.mark.service
 
@@ -36,12 +35,6 @@ PROBE_LIMIT_S = 4.0
 """Longest any probe may take: the Redis timeout is 2.5 s, then a 503."""
 API_PEAK_RSS_BYTES = 1024 * 1024 * 1024
 """Peak resident memory allowed to the API process through the chaos (VmHWM)."""
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 def _children(pid: int) -> dict[int, str]:
@@ -70,7 +63,7 @@ class Serve:
     proc: subprocess.Popen[bytes] | None = None
 
     def start(self) -> Serve:
-        self.port = _free_port()
+        self.port = free_port()
         env = {k: v for k, v in os.environ.items() if not k.startswith("TCFPP_")}
         env.update(CHAOS_TIMINGS, TCFPP_DATA_DIR=str(self.data), TCFPP_PORT=str(self.port))
         with self.log.open("ab") as out:

@@ -12,47 +12,30 @@ import signal
 import socket
 import subprocess
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
 import httpx
 import pytest
-from service_helpers import ROOT, TEST_TIMINGS, TINY_PROBLEM, tiny_training, wait_for
+from service_helpers import (
+    ROOT,
+    TEST_TIMINGS,
+    TINY_PROBLEM,
+    free_port,
+    start_serve,
+    tiny_training,
+    wait_for,
+)
 
 from tcfpp_core.maps import list_maps
 
 pytestmark = pytest.mark.service
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
 def _serve(data_dir: Path, port: int, log: Path) -> subprocess.Popen[bytes]:
     env = {k: v for k, v in os.environ.items() if not k.startswith("TCFPP_")}
     env.update(TEST_TIMINGS, TCFPP_DATA_DIR=str(data_dir), TCFPP_PORT=str(port))
-    with log.open("ab") as out:
-        proc = subprocess.Popen(
-            [sys.executable, "-m", "cli.main", "serve"],
-            cwd=ROOT,
-            env=env,
-            stdout=out,
-            stderr=subprocess.STDOUT,
-        )
-    deadline = time.monotonic() + 90
-    while time.monotonic() < deadline:
-        assert proc.poll() is None, log.read_text()[-3000:]
-        try:
-            if httpx.get(f"http://127.0.0.1:{port}/readyz", timeout=3).status_code == 200:
-                return proc
-        except httpx.HTTPError:
-            pass
-        time.sleep(0.3)
-    proc.kill()
-    raise AssertionError(f"tcfpp serve not ready: {log.read_text()[-3000:]}")
+    return start_serve(env, port, log, ready="/readyz", timeout_s=90)
 
 
 def _redis_port(log: Path) -> int:
@@ -72,7 +55,7 @@ def _stop(proc: subprocess.Popen[bytes], sig: int) -> int:
 
 def test_embedded_serve_runs_all_three_stops_cleanly_and_persists(tmp_path: Path) -> None:
     data, log = tmp_path / "data", tmp_path / "serve.log"
-    port = _free_port()
+    port = free_port()
     proc = _serve(data, port, log)
     try:
         with httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=30) as c:
@@ -95,7 +78,7 @@ def test_embedded_serve_runs_all_three_stops_cleanly_and_persists(tmp_path: Path
     assert not _port_open(port) and not _port_open(redis_port)
     assert (data / "redis" / "tcfpp.aof").stat().st_size > 0
 
-    port2 = _free_port()
+    port2 = free_port()
     proc = _serve(data, port2, log)
     try:
         with httpx.Client(base_url=f"http://127.0.0.1:{port2}", timeout=30) as c:
@@ -111,11 +94,11 @@ def test_embedded_serve_runs_all_three_stops_cleanly_and_persists(tmp_path: Path
 
 def test_a_second_serve_on_a_data_dir_in_use_fails_with_one_line(tmp_path: Path) -> None:
     data, log = tmp_path / "data", tmp_path / "serve.log"
-    port = _free_port()
+    port = free_port()
     first = _serve(data, port, log)
     try:
         env = {k: v for k, v in os.environ.items() if not k.startswith("TCFPP_")}
-        args = ["serve", "--data-dir", str(data), "--port", str(_free_port())]
+        args = ["serve", "--data-dir", str(data), "--port", str(free_port())]
         second = subprocess.run(
             [sys.executable, "-m", "cli.main", *args],
             cwd=ROOT,
