@@ -290,7 +290,11 @@ async function selectMap(name) {
 
 async function submitJob() {
   showError(null);
-  const training = { total_timesteps: Number($("#timesteps").value), seed: Number($("#seed").value) };
+  const training = {
+    preset: $("#preset").value,
+    total_timesteps: Number($("#timesteps").value),
+    seed: Number($("#seed").value),
+  };
   const starts = $("#learning-starts").value;
   if (starts !== "") training.learning_starts = Number(starts);
   try {

@@ -214,6 +214,8 @@ def test_console_plans_replans_trains_and_streams_progress(
     # A small job: its progress arrives over Server-Sent Events, then its result.
     streams: list[Any] = []
     page.on("response", lambda r: streams.append(r) if r.url.endswith("/events") else None)
+    # plain DQN (the fast preset may plan before any DQN step, so no step count rises)
+    page.select_option("#preset", "table1")
     page.fill("#timesteps", str(STEPS))
     page.fill("#learning-starts", "500")
     page.click("#job-submit")
