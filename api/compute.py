@@ -6,10 +6,23 @@ from collections.abc import Callable
 from typing import Any
 
 from fastapi import Request, Response
+from starlette.concurrency import run_in_threadpool
 
+from services import maps
 from services.compute import ComputePool, Lane, RateLimiter
+from services.context import ServiceContext
 
-__all__ = ["run_bytes", "run_json"]
+__all__ = ["resolve_map_id", "run_bytes", "run_json"]
+
+
+async def resolve_map_id(
+    ctx: ServiceContext, tenant: str, problem: dict[str, Any]
+) -> dict[str, Any]:
+    """:func:`services.maps.resolve_map_id` for an async route: a problem that names a
+    stored map reads it from Redis in the thread pool, never on the event loop."""
+    if problem.get("map_id") is None:
+        return maps.resolve_map_id(ctx, tenant=tenant, problem=problem)  # no I/O
+    return await run_in_threadpool(maps.resolve_map_id, ctx, tenant=tenant, problem=problem)
 
 
 async def run_bytes(

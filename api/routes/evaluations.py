@@ -7,12 +7,12 @@ from typing import Literal
 
 from fastapi import APIRouter, Depends, Request, Response
 
-from api.compute import run_bytes, run_json
+from api.compute import resolve_map_id, run_bytes, run_json
 from api.deps import Ctx, Settings, Tenant, require_json
 from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
 from api.responses import EvaluationOut
 from api.schemas import EvaluationIn
-from services import limits, maps, pictures, planning
+from services import limits, pictures, planning
 
 router = APIRouter(prefix="/v1/evaluations", tags=["evaluations"])
 
@@ -37,7 +37,7 @@ async def create_evaluation(
     """Pure-pursuit tracking of ``path`` (map frame): length, contacts per minute, goal
     reached, ...; or its picture: the path, the tracked path with its contacts, robot +
     cable snapshots (``Accept: image/png``, ``image/svg+xml`` or ``?format=png|svg``)."""
-    data = maps.resolve_map_id(ctx, tenant=tenant, problem=body.problem.to_core())
+    data = await resolve_map_id(ctx, tenant, body.problem.to_core())
     limits.check_problem(data, settings.planning_limits(), where="problem")
     path = [list(p) for p in body.path]
     # The simulator's cost does not follow the problem's size: always the heavy lane.

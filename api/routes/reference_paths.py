@@ -7,12 +7,12 @@ from typing import Literal
 
 from fastapi import APIRouter, Depends, Query, Request, Response
 
-from api.compute import run_bytes, run_json
+from api.compute import resolve_map_id, run_bytes, run_json
 from api.deps import Ctx, Settings, Tenant, require_json
 from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
 from api.responses import ReferencePathOut
 from api.schemas import ProblemIn
-from services import limits, maps, pictures, planning
+from services import limits, pictures, planning
 from services.compute import Lane
 from tcfpp_core.exceptions import InvalidOption
 
@@ -47,7 +47,7 @@ async def create_reference_path(
     if method == "yen" and not settings.allow_yen:
         raise InvalidOption("method=yen is disabled on this server (TCFPP_ALLOW_YEN)", "method")
     lim = settings.planning_limits()
-    data = maps.resolve_map_id(ctx, tenant=tenant, problem=problem.to_core())
+    data = await resolve_map_id(ctx, tenant, problem.to_core())
     limits.check_problem(data, lim)
     limits.check_candidates(k, lim)
     fmt = wanted_picture(request, format)
