@@ -10,9 +10,18 @@ N_co and N_cr next to the tracked guide's, where the plan came from and how many
 steps it took. Then per collection and in all: median and p95 wall time, % reached and %
 of cases no worse than the guide (N_co and N_cr both at most the guide's, reached or not
 counting as worse). The targets are a median ≤ 30 s, p95 ≤ 90 s, ≥ 95 % reached and
-≥ 95 % no worse; the ratios to them are printed. ``--jsonl`` keeps every run and makes the
-benchmark resumable: runs already in the file (same collection, problem, seed and preset)
-are not run again but count in the summary.
+≥ 95 % no worse; the ratios to them are printed. "No worse" compares N_co and N_cr per
+minute, as Table 2 does; beside it, the share no worse in contact *steps* (the counts
+before the per-minute normalisation: a plan with the guide's contact steps that arrives
+sooner has a higher rate) is printed as a second figure, not the target.
+
+Wall times depend on the machine, so every run also records the machine's plain-torch
+cost of one gradient step of the fast preset's network (``floor_ms``, measured once per
+invocation, as in ``benchmarks/training.py``), and the summary gives the median of it next
+to the times: runs recorded on different machines read against it.
+
+``--jsonl`` keeps every run and makes the benchmark resumable: runs already in the file
+(same collection, problem, seed and preset) are not run again but count in the summary.
 
     ./dev bench fast_preset [--collections frozen heldout] [--seeds 0 1] [--preset fast]
         [--maps dots-1 ...] [--jsonl runs.jsonl]
@@ -31,7 +40,8 @@ from pathlib import Path
 
 import numpy as np
 
-from tcfpp_core.learning.pipeline import no_worse_than, train_and_plan
+from benchmarks.training import floor_s
+from tcfpp_core.learning.pipeline import PipelineParams, no_worse_than, train_and_plan
 from tcfpp_core.learning.presets import PRESETS, preset_params
 from tcfpp_core.maps import load_problem
 from tools.experiment.cases import COLLECTIONS
@@ -47,12 +57,30 @@ def _summary(label: str, runs: list[dict]) -> None:
     nw = float(np.mean([r["no_worse"] for r in runs]))
     med, p95 = float(np.median(t)), float(np.percentile(t, 95))
     cpu = np.array([r.get("cpu_s", np.nan) for r in runs], dtype=float)
+    counted = [r for r in runs if "no_worse_steps" in r]
+    nws = float(np.mean([r["no_worse_steps"] for r in counted])) if counted else float("nan")
+    floors = np.array([r.get("floor_ms", np.nan) for r in runs], dtype=float)
+    floor = float(np.nanmedian(floors)) if np.isfinite(floors).any() else float("nan")
     print(
         f"{label:10} runs {len(runs):3d} | median {med:6.1f} s (target/median "
         f"{TARGETS['median_s'] / med:4.1f}) | p95 {p95:6.1f} s (target/p95 "
         f"{TARGETS['p95_s'] / p95:4.1f}) | reached {100 * reached:5.1f} % | "
-        f"no worse than guide {100 * nw:5.1f} % | CPU median {np.nanmedian(cpu):6.1f} s"
+        f"no worse than guide {100 * nw:5.1f} % | CPU median {np.nanmedian(cpu):6.1f} s | "
+        f"no worse in contact steps {100 * nws:5.1f} % of {len(counted)} | floor "
+        f"{floor:.2f} ms/step ({int(np.isfinite(floors).sum())} runs)"
     )
+
+
+def _floor_ms(params: PipelineParams) -> float:
+    """This machine's plain-torch cost of one gradient step of the preset's network [ms]."""
+    from gymnasium import spaces
+
+    box = spaces.Box(
+        low=np.array([0.0, 0.0, -np.pi], dtype=np.float32),
+        high=np.array([15.0, 15.0, np.pi], dtype=np.float32),
+    )
+    n = 2_000
+    return 1000.0 * floor_s(params.dqn, box, n) / n
 
 
 def main() -> None:
@@ -64,9 +92,11 @@ def main() -> None:
     ap.add_argument("--jsonl", default=None, help="also append every run to this file")
     args = ap.parse_args()
     params = preset_params(args.preset)
+    floor_ms = _floor_ms(params)
     print(
         f"preset {args.preset}: net {list(params.dqn.net_arch)}, budget "
-        f"{params.dqn.total_timesteps} steps, seeds {args.seeds}"
+        f"{params.dqn.total_timesteps} steps, seeds {args.seeds}; this machine's plain-torch "
+        f"gradient step {floor_ms:.2f} ms"
     )
     print(
         f"{'problem':16} {'seed':>4} {'wall s':>7} {'cpu s':>6} {'reached':>7} {'N_co':>6} "
@@ -114,6 +144,18 @@ def main() -> None:
                     "guide_N_cr": None if g is None else g.n_cr_per_min,
                     "steps": steps,
                     "plan_source": plan.plan_source,
+                    "n_co_steps": m.n_co_steps,
+                    "n_cr_steps": m.n_cr_steps,
+                    "guide_n_co_steps": None if g is None else g.n_co_steps,
+                    "guide_n_cr_steps": None if g is None else g.n_cr_steps,
+                    "no_worse_steps": bool(
+                        plan.reached_goal
+                        and (
+                            g is None
+                            or (m.n_co_steps <= g.n_co_steps and m.n_cr_steps <= g.n_cr_steps)
+                        )
+                    ),
+                    "floor_ms": floor_ms,
                 }
                 every.setdefault(coll, []).append(run)
                 gco = float("nan") if g is None else g.n_co_per_min

@@ -32,6 +32,7 @@ unless run as a script. It is a tool, not part of the installed package.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import sys
 from collections.abc import Callable, Sequence
@@ -286,6 +287,44 @@ def _hard(i: int) -> tuple[dict[str, Any], dict[str, Any]]:
     raise RuntimeError(f"no harder leg for complex-{i}")  # pragma: no cover
 
 
+def survey_hard(i: int, draws: int = 1, limit: int = _HARD_CANDIDATES) -> list[dict[str, Any]]:
+    """What stops the harder group: for ``draws`` maps of ``complex-<i>``'s stream, every
+    candidate leg that :func:`tools.mapgen.scenario2.build_scenario2` tracks (all its
+    other checks passed), with its reference length, the guide tracking's cable–obstacle
+    contact steps and the first step with one (``None``: none)."""
+    rng = np.random.default_rng(SEED_BASE + 200 + i)
+    rows: list[dict[str, Any]] = []
+    for d in range(draws):
+        s1 = _complex(i, rng)
+
+        def record(leg: Problem, route: Polyline, ev: Evaluation, d: int = d) -> bool:
+            assert ev.trace is not None
+            steps = ev.trace["steps"]
+            first = next((k for k, s in enumerate(steps) if s["cable_obstacle"]), None)
+            rows.append(
+                {
+                    "draw": d,
+                    "length_m": path_length(route),
+                    "n_co_steps": ev.metrics.n_co_steps,
+                    "first_contact_step": first,
+                    "accepted": hard_leg_ok(leg, route, ev),
+                }
+            )
+            return False  # go on: every candidate is surveyed
+
+        # no candidate is accepted (the survey accepts none), so this always raises
+        with contextlib.suppress(TcfppError):
+            build_scenario2(
+                s1["name"],
+                source=problem_from_dict(s1),
+                accept=record,
+                limit=limit,
+                max_over_cable=_HARD_OVER_CABLE,
+                shuffle_seed=SEED_BASE + 300 + i,
+            )
+    return rows
+
+
 def _scenario1() -> list[dict[str, Any]]:
     return (
         [_dots(i) for i in range(6, 11)]
@@ -318,7 +357,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument(
         "--parts", nargs="+", choices=["s1", "s2", "hard"], default=["s1", "s2", "hard"]
     )
+    ap.add_argument(
+        "--survey",
+        type=int,
+        metavar="I",
+        help="print, for the harder group's map complex-I, how its candidate legs fare "
+        "against the rule, and write nothing",
+    )
+    ap.add_argument("--draws", type=int, default=1, help="maps surveyed with --survey")
+    ap.add_argument("--limit", type=int, default=_HARD_CANDIDATES, help="goals per map")
     args = ap.parse_args(argv)
+    if args.survey is not None:
+        rows = survey_hard(args.survey, args.draws, args.limit)
+        lo, hi = HARD_LEG_RANGE
+        ranged = [r for r in rows if lo <= r["length_m"] <= hi]
+        touching = [r for r in ranged if r["n_co_steps"] > 0]
+        print(
+            f"complex-{args.survey}, {args.draws} map(s), up to {args.limit} goals each: "
+            f"{len(rows)} legs tracked, {len(ranged)} of {lo:g}-{hi:g} m, "
+            f"{sum(r['n_co_steps'] > 0 for r in rows)} with cable-obstacle contact along "
+            f"the guide ({len(touching)} of them in range), "
+            f"{sum(r['accepted'] for r in rows)} passing the whole rule"
+        )
+        return 0
     stale: list[str] = []
     s1 = _scenario1()
     if "s1" in args.parts:
