@@ -162,7 +162,7 @@ def _report(args: argparse.Namespace) -> dict[str, object]:
             figs += plot_fig6(rows, out, Path(args.img), variant=variant)
     # The complete Table 2 (every row, intervals), the paired comparisons and the
     # sensitivity table, per collection present in the CSV.
-    from tools.experiment.cases import ALL_GROUPS, COLLECTIONS
+    from tools.experiment.cases import ALL_GROUPS, COLLECTIONS, SENSITIVITY
     from tools.experiment.stats import (
         paired_markdown,
         sensitivity_markdown,
@@ -185,9 +185,16 @@ def _report(args: argparse.Namespace) -> dict[str, object]:
         ):
             (out / name).write_text(text, encoding="utf-8")
             complete.append(str(out / name))
-        if any(r.get("variant", "").startswith(("link-", "margin-", "dev-")) for r in rows):
+        sens = sorted(
+            {r.get("variant", "") for r in rows if r.get("group") in names}
+            & {v for vs in SENSITIVITY.values() for v in vs}
+        )
+        if sens:
+            # each variant's paired comparisons follow its means
+            paired = [paired_markdown(rows, coll, v) for v in sens]
             (out / f"sensitivity-{coll}.md").write_text(
-                sensitivity_markdown(rows, coll), encoding="utf-8"
+                "\n\n".join([sensitivity_markdown(rows, coll).rstrip(), *paired]),
+                encoding="utf-8",
             )
             complete.append(str(out / f"sensitivity-{coll}.md"))
     return {
