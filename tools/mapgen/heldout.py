@@ -262,25 +262,37 @@ def hard_leg_ok(leg: Problem, route: Polyline, ev: Evaluation) -> bool:
     return not any(s["cable_obstacle"] for s in steps)
 
 
+def _hard_leg(
+    i: int,
+    s1: dict[str, Any],
+    accept: Callable[[Problem, Polyline, Evaluation], bool],
+    limit: int = _HARD_CANDIDATES,
+    note: str = "",
+) -> dict[str, Any]:
+    """The Scenario 2 generator with the harder group's settings on map ``s1``."""
+    return build_scenario2(
+        s1["name"],
+        source=problem_from_dict(s1),
+        accept=accept,
+        limit=limit,
+        max_over_cable=_HARD_OVER_CABLE,
+        shuffle_seed=SEED_BASE + 300 + i,
+        note=note,
+    )
+
+
 def _hard(i: int) -> tuple[dict[str, Any], dict[str, Any]]:
     """``complex-<i>`` (Scenario 1) and its harder leg ``complex-<i>-s2``; the map is drawn
     again (same stream) until a leg passes :func:`hard_leg_ok`."""
     rng = np.random.default_rng(SEED_BASE + 200 + i)
+    note = (
+        " Harder group: a leg of 11-19 m whose deployed cable touches obstacles "
+        "on the way, not at the start."
+    )
     for _ in range(50):
         s1 = _complex(i, rng)
         try:
-            s2 = build_scenario2(
-                s1["name"],
-                source=problem_from_dict(s1),
-                accept=hard_leg_ok,
-                limit=_HARD_CANDIDATES,
-                max_over_cable=_HARD_OVER_CABLE,
-                shuffle_seed=SEED_BASE + 300 + i,
-                note=(
-                    " Harder group: a leg of 11-19 m whose deployed cable touches obstacles "
-                    "on the way, not at the start."
-                ),
-            )
+            s2 = _hard_leg(i, s1, hard_leg_ok, note=note)
         except TcfppError:
             continue
         return s1, s2
@@ -314,14 +326,7 @@ def survey_hard(i: int, draws: int = 1, limit: int = _HARD_CANDIDATES) -> list[d
 
         # no candidate is accepted (the survey accepts none), so this always raises
         with contextlib.suppress(TcfppError):
-            build_scenario2(
-                s1["name"],
-                source=problem_from_dict(s1),
-                accept=record,
-                limit=limit,
-                max_over_cable=_HARD_OVER_CABLE,
-                shuffle_seed=SEED_BASE + 300 + i,
-            )
+            _hard_leg(i, s1, record, limit)
     return rows
 
 
