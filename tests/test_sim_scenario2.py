@@ -119,3 +119,33 @@ def test_generator_reproduces_the_bundled_files() -> None:
     # Depends on the reference-path, guide and simulator code too: after changing any of
     # them, regenerate the files. About 3 minutes, so it is in the slow set.
     assert main(["--check"]) == 0, "stale: run python -m tools.mapgen.scenario2"
+
+
+def test_an_unknown_way_of_laying_the_cable_is_refused_by_name() -> None:
+    from tcfpp_core.exceptions import InvalidProblem
+    from tools.mapgen.scenario2 import build_scenario2
+
+    with pytest.raises(InvalidProblem) as err:
+        build_scenario2("dots-1", first_leg="taut", limit=1)
+    assert err.value.field == "first_leg"
+
+
+def test_a_cable_cut_to_the_taut_length_is_shorter_and_still_fits() -> None:
+    """``cable_slack``: a leg's cable is cut to that many times the taut length its
+    reference class needs at the goal (never below the deployed length), and the same
+    class stays feasible with it."""
+    from tcfpp_core.homotopy import compute_reference_path
+    from tcfpp_core.problem import problem_to_dict
+    from tools.mapgen.scenario2 import _shortened
+
+    leg = load_problem("dots-5-s2")
+    bare = dataclasses.replace(leg, robot=Robot(leg.robot.radius, 0.0))
+    before = compute_reference_path(bare)
+    assert before.feasible and before.required_cable_length is not None
+    need = before.required_cable_length
+    length = _shortened(leg, 1.02)
+    assert need < length <= 1.02 * need + 0.1 < leg.cable.length
+    data = problem_to_dict(bare)
+    data["cable"]["length"] = length
+    after = compute_reference_path(problem_from_dict(data))
+    assert after.feasible and after.h_signature == before.h_signature

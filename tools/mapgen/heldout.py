@@ -268,8 +268,11 @@ def _hard_leg(
     accept: Callable[[Problem, Polyline, Evaluation], bool],
     limit: int = _HARD_CANDIDATES,
     note: str = "",
+    first_leg: str = "guide",
+    cable_slack: float | None = None,
 ) -> dict[str, Any]:
-    """The Scenario 2 generator with the harder group's settings on map ``s1``."""
+    """The Scenario 2 generator with the harder group's settings on map ``s1`` (the last
+    two: see :func:`tools.mapgen.scenario2.build_scenario2`)."""
     return build_scenario2(
         s1["name"],
         source=problem_from_dict(s1),
@@ -278,6 +281,8 @@ def _hard_leg(
         max_over_cable=_HARD_OVER_CABLE,
         shuffle_seed=SEED_BASE + 300 + i,
         note=note,
+        first_leg=first_leg,
+        cable_slack=cable_slack,
     )
 
 
@@ -299,11 +304,19 @@ def _hard(i: int) -> tuple[dict[str, Any], dict[str, Any]]:
     raise RuntimeError(f"no harder leg for complex-{i}")  # pragma: no cover
 
 
-def survey_hard(i: int, draws: int = 1, limit: int = _HARD_CANDIDATES) -> list[dict[str, Any]]:
+def survey_hard(
+    i: int,
+    draws: int = 1,
+    limit: int = _HARD_CANDIDATES,
+    first_leg: str = "guide",
+    cable_slack: float | None = None,
+) -> list[dict[str, Any]]:
     """What stops the harder group: for ``draws`` maps of ``complex-<i>``'s stream, every
     candidate leg that :func:`tools.mapgen.scenario2.build_scenario2` tracks (all its
     other checks passed), with its reference length, the guide tracking's cable–obstacle
-    contact steps and the first step with one (``None``: none)."""
+    contact steps, the first step with one (``None``: none) and the cable's least
+    distance to an obstacle over the tracking [m]. ``first_leg`` and ``cable_slack`` try
+    other ways of laying the cable (see :func:`tools.mapgen.scenario2.build_scenario2`)."""
     rng = np.random.default_rng(SEED_BASE + 200 + i)
     rows: list[dict[str, Any]] = []
     for d in range(draws):
@@ -313,9 +326,18 @@ def survey_hard(i: int, draws: int = 1, limit: int = _HARD_CANDIDATES) -> list[d
             assert ev.trace is not None
             steps = ev.trace["steps"]
             first = next((k for k, s in enumerate(steps) if s["cable_obstacle"]), None)
+            shapes = shapely.union_all(list(leg.map.shapes))
             rows.append(
                 {
                     "draw": d,
+                    "start_clearance_m": shapes.distance(shapely.LineString(steps[0]["cable"]))
+                    if len(steps[0]["cable"]) > 1
+                    else math.inf,
+                    "least_clearance_m": min(
+                        shapes.distance(shapely.LineString(s["cable"]))
+                        for s in steps
+                        if len(s["cable"]) > 1
+                    ),
                     "length_m": path_length(route),
                     "n_co_steps": ev.metrics.n_co_steps,
                     "first_contact_step": first,
@@ -326,7 +348,7 @@ def survey_hard(i: int, draws: int = 1, limit: int = _HARD_CANDIDATES) -> list[d
 
         # no candidate is accepted (the survey accepts none), so this always raises
         with contextlib.suppress(TcfppError):
-            _hard_leg(i, s1, record, limit)
+            _hard_leg(i, s1, record, limit, first_leg=first_leg, cable_slack=cable_slack)
     return rows
 
 
@@ -371,18 +393,34 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     ap.add_argument("--draws", type=int, default=1, help="maps surveyed with --survey")
     ap.add_argument("--limit", type=int, default=_HARD_CANDIDATES, help="goals per map")
+    ap.add_argument(
+        "--first-leg",
+        choices=["guide", "reference"],
+        default="guide",
+        help="with --survey: the path along which the Scenario 1 run lays the cable",
+    )
+    ap.add_argument(
+        "--cable-slack",
+        type=float,
+        help="with --survey: give each leg a cable this many times the taut length its "
+        "reference class needs at the goal",
+    )
     args = ap.parse_args(argv)
     if args.survey is not None:
-        rows = survey_hard(args.survey, args.draws, args.limit)
+        rows = survey_hard(args.survey, args.draws, args.limit, args.first_leg, args.cable_slack)
         lo, hi = HARD_LEG_RANGE
         ranged = [r for r in rows if lo <= r["length_m"] <= hi]
         touching = [r for r in ranged if r["n_co_steps"] > 0]
+        clear = [r["least_clearance_m"] for r in rows if r["start_clearance_m"] > 0.02]
+        least = min(clear, default=math.nan)
         print(
             f"complex-{args.survey}, {args.draws} map(s), up to {args.limit} goals each: "
             f"{len(rows)} legs tracked, {len(ranged)} of {lo:g}-{hi:g} m, "
             f"{sum(r['n_co_steps'] > 0 for r in rows)} with cable-obstacle contact along "
             f"the guide ({len(touching)} of them in range), "
-            f"{sum(r['accepted'] for r in rows)} passing the whole rule"
+            f"{sum(r['accepted'] for r in rows)} passing the whole rule; the cable's least "
+            f"clearance from an obstacle along legs whose cable starts clear (> 0.02 m): "
+            f"{least:.3f} m"
         )
         return 0
     stale: list[str] = []

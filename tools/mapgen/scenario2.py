@@ -61,6 +61,7 @@ from shapely.ops import substring
 
 from tcfpp_core._types import Point, Polyline
 from tcfpp_core.exceptions import InvalidProblem, TcfppError
+from tcfpp_core.geometry.polyline import path_length
 from tcfpp_core.homotopy.reference import compute_reference_path
 from tcfpp_core.learning.guide import guide_path
 from tcfpp_core.maps import load_problem
@@ -117,6 +118,16 @@ def _guide(problem: Problem) -> Polyline | None:
     if not result.feasible or result.reference_path is None:
         return None
     return guide_path(problem, result.h_signature or (), result.reference_path)
+
+
+def _shortened(problem: Problem, slack: float) -> float:
+    """The cable length [m] of a leg whose cable is ``slack`` times the taut length its
+    reference class needs at the goal (rounded up to 0.1 m), and at least the deployed
+    length plus one link."""
+    result = compute_reference_path(_radius_only(problem))
+    need = result.required_cable_length or problem.cable.length
+    deployed = path_length(problem.cable_polyline)
+    return math.ceil(10 * max(slack * need, deployed + 0.2)) / 10
 
 
 def _route_over_cable(route: Polyline, cable: Polyline, width: float) -> float:
@@ -185,6 +196,8 @@ def build_scenario2(
     limit: int | None = None,
     max_over_cable: float = _MAX_OVER_CABLE,
     shuffle_seed: int | None = None,
+    first_leg: str = "guide",
+    cable_slack: float | None = None,
 ) -> dict[str, Any]:
     """The Scenario 2 problem JSON generated from the bundled Scenario 1 map ``name``.
 
@@ -200,13 +213,23 @@ def build_scenario2(
             the route run along the cable for longer).
         shuffle_seed: try the goals in a random order drawn from this seed instead of
             farthest first (so that ``limit`` goals spread over the map).
+        first_leg: the path the Scenario 1 run tracks to lay the cable: ``"guide"`` (the
+            training guide, 0.5 m to spare) or ``"reference"`` (Algorithm 2's shortest
+            path of the class, clearance the robot's radius only: the cable is laid close
+            round the obstacles, as after the paper's own Scenario 1 runs).
+        cable_slack: give each candidate leg a cable this many times the taut length its
+            reference class needs at the goal (at least the deployed length plus 0.2 m),
+            instead of the Scenario 1 map's: a cable that runs nearly taut by the goal.
 
     Raises:
         InvalidProblem: the Scenario 1 tracking did not reach its goal, or no next goal
-            passes the checks (field ``name``).
+            passes the checks (field ``name``); an unknown ``first_leg`` (field
+            ``first_leg``).
     """
     p1 = source if source is not None else load_problem(name)
-    s1_path = _guide(p1)
+    if first_leg not in ("guide", "reference"):
+        raise InvalidProblem("must be 'guide' or 'reference'", "first_leg")
+    s1_path = _guide(p1) if first_leg == "guide" else _reference(p1)
     if s1_path is None:
         raise InvalidProblem(f"{name} has no feasible reference path", "name")
     ev = evaluate_path(p1, s1_path)
@@ -238,6 +261,10 @@ def build_scenario2(
         try:
             prob = problem_from_dict(data)
             route = _reference(prob)
+            if route is not None and cable_slack is not None:
+                data["cable"] = {**data["cable"], "length": _shortened(prob, cable_slack)}
+                prob = problem_from_dict(data)
+                route = _reference(prob)
         except TcfppError:
             continue
         width = prob.robot.radius + _OVER_CABLE_WIDTH
@@ -248,7 +275,7 @@ def build_scenario2(
             fx, fy, fth = faced.pose.x, faced.pose.y, faced.pose.theta
             data["start"] = {"x": _round(fx), "y": _round(fy), "theta": _round(fth)}
             nodes = [[_round(a), _round(b)] for a, b in faced.nodes]
-            data["cable"] = {**base["cable"], "nodes": nodes}
+            data["cable"] = {**data["cable"], "nodes": nodes}
             leg = problem_from_dict(data)
             guide = _guide(leg)
             if guide is None:
