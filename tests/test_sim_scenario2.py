@@ -149,3 +149,15 @@ def test_a_cable_cut_to_the_taut_length_is_shorter_and_still_fits() -> None:
     data["cable"]["length"] = length
     after = compute_reference_path(problem_from_dict(data))
     assert after.feasible and after.h_signature == before.h_signature
+
+
+@pytest.mark.parametrize("slack", ["0.9", "nan", "lots"])
+def test_the_survey_refuses_a_cable_slack_below_one(
+    slack: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from tools.mapgen.heldout import main as heldout_main
+
+    with pytest.raises(SystemExit) as done:
+        heldout_main(["--survey", "11", "--cable-slack", slack])
+    assert done.value.code == 2
+    assert "--cable-slack: must be a finite number >= 1" in capsys.readouterr().err

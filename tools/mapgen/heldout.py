@@ -376,6 +376,17 @@ def build_all() -> list[dict[str, Any]]:
     return s1 + _scenario2(s1) + _hard_all()
 
 
+def _at_least_one(text: str) -> float:
+    """``--cable-slack``: a finite number ≥ 1 (a cable shorter than taut never fits)."""
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not math.isfinite(v) or v < 1.0:
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 1, got {text!r}")
+    return v
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Write (or with ``--check`` compare) ``maps/data/heldout/<name>.json``, each part as
     soon as it is built."""
@@ -401,7 +412,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     ap.add_argument(
         "--cable-slack",
-        type=float,
+        type=_at_least_one,
         help="with --survey: give each leg a cable this many times the taut length its "
         "reference class needs at the goal",
     )
