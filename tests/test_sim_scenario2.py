@@ -143,7 +143,7 @@ def test_a_cable_cut_to_the_taut_length_is_shorter_and_still_fits() -> None:
     before = compute_reference_path(bare)
     assert before.feasible and before.required_cable_length is not None
     need = before.required_cable_length
-    length = _shortened(leg, 1.02)
+    length = _shortened(leg, 1.02, need)
     assert need < length <= 1.02 * need + 0.1 < leg.cable.length
     data = problem_to_dict(bare)
     data["cable"]["length"] = length

@@ -321,12 +321,18 @@ def survey_hard(
     rows: list[dict[str, Any]] = []
     for d in range(draws):
         s1 = _complex(i, rng)
+        shapes = shapely.union_all(list(problem_from_dict(s1).map.shapes))
 
-        def record(leg: Problem, route: Polyline, ev: Evaluation, d: int = d) -> bool:
+        def record(
+            leg: Problem,
+            route: Polyline,
+            ev: Evaluation,
+            d: int = d,
+            shapes: shapely.Geometry = shapes,
+        ) -> bool:
             assert ev.trace is not None
             steps = ev.trace["steps"]
             first = next((k for k, s in enumerate(steps) if s["cable_obstacle"]), None)
-            shapes = shapely.union_all(list(leg.map.shapes))
             rows.append(
                 {
                     "draw": d,

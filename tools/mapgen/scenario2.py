@@ -120,12 +120,10 @@ def _guide(problem: Problem) -> Polyline | None:
     return guide_path(problem, result.h_signature or (), result.reference_path)
 
 
-def _shortened(problem: Problem, slack: float) -> float:
-    """The cable length [m] of a leg whose cable is ``slack`` times the taut length its
-    reference class needs at the goal (rounded up to 0.1 m), and at least the deployed
-    length plus one link."""
-    result = compute_reference_path(_radius_only(problem))
-    need = result.required_cable_length or problem.cable.length
+def _shortened(problem: Problem, slack: float, need: float) -> float:
+    """The cable length [m] of a leg whose cable is ``slack`` times ``need``, the taut
+    length [m] its reference class needs at the goal (rounded up to 0.1 m), and at least
+    the deployed length plus one link."""
     deployed = path_length(problem.cable_polyline)
     return math.ceil(10 * max(slack * need, deployed + 0.2)) / 10
 
@@ -260,9 +258,11 @@ def build_scenario2(
         )
         try:
             prob = problem_from_dict(data)
-            route = _reference(prob)
-            if route is not None and cable_slack is not None:
-                data["cable"] = {**data["cable"], "length": _shortened(prob, cable_slack)}
+            ref = compute_reference_path(_radius_only(prob))
+            route = ref.reference_path if ref.feasible else None
+            if route is not None and cable_slack is not None and ref.required_cable_length:
+                cut = _shortened(prob, cable_slack, ref.required_cable_length)
+                data["cable"] = {**data["cable"], "length": cut}
                 prob = problem_from_dict(data)
                 route = _reference(prob)
         except TcfppError:
