@@ -333,17 +333,15 @@ def survey_hard(
             assert ev.trace is not None
             steps = ev.trace["steps"]
             first = next((k for k, s in enumerate(steps) if s["cable_obstacle"]), None)
+            clearance = [
+                shapes.distance(shapely.LineString(s["cable"])) if len(s["cable"]) > 1 else math.inf
+                for s in steps
+            ]
             rows.append(
                 {
                     "draw": d,
-                    "start_clearance_m": shapes.distance(shapely.LineString(steps[0]["cable"]))
-                    if len(steps[0]["cable"]) > 1
-                    else math.inf,
-                    "least_clearance_m": min(
-                        shapes.distance(shapely.LineString(s["cable"]))
-                        for s in steps
-                        if len(s["cable"]) > 1
-                    ),
+                    "start_clearance_m": clearance[0],
+                    "least_clearance_m": min(clearance),
                     "length_m": path_length(route),
                     "n_co_steps": ev.metrics.n_co_steps,
                     "first_contact_step": first,
