@@ -22,9 +22,11 @@ to the times: runs recorded on different machines read against it.
 
 ``--jsonl`` keeps every run and makes the benchmark resumable: runs already in the file
 (same collection, problem, seed and preset) are not run again but count in the summary.
+``--timesteps N`` changes the preset's step budget (to ask whether a larger one helps);
+such runs are recorded under the preset's name with ``@N`` appended.
 
     ./dev bench fast_preset [--collections frozen heldout] [--seeds 0 1] [--preset fast]
-        [--maps dots-1 ...] [--jsonl runs.jsonl]
+        [--maps dots-1 ...] [--timesteps N] [--jsonl runs.jsonl]
 
 Collections: ``frozen`` (the 20 problems of Table 2), ``heldout`` (20 problems of the same
 generators with new seeds), ``hard`` (the harder Scenario 2 group). Run it on an idle
@@ -35,7 +37,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -89,12 +93,20 @@ def main() -> None:
     ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1])
     ap.add_argument("--preset", default="fast", choices=sorted(PRESETS))
     ap.add_argument("--maps", nargs="+", default=None, help="only these problem names")
+    ap.add_argument("--timesteps", type=int, default=None, help="the preset's step budget")
     ap.add_argument("--jsonl", default=None, help="also append every run to this file")
     args = ap.parse_args()
     params = preset_params(args.preset)
+    preset = args.preset
+    if args.timesteps is not None:
+        if not 1 <= args.timesteps <= 10**7:
+            print("fast_preset: --timesteps: must be an integer in [1, 10000000]", file=sys.stderr)
+            sys.exit(2)
+        params = replace(params, dqn=replace(params.dqn, total_timesteps=args.timesteps))
+        preset = f"{args.preset}@{args.timesteps}"
     floor_ms = _floor_ms(params)
     print(
-        f"preset {args.preset}: net {list(params.dqn.net_arch)}, budget "
+        f"preset {preset}: net {list(params.dqn.net_arch)}, budget "
         f"{params.dqn.total_timesteps} steps, seeds {args.seeds}; this machine's plain-torch "
         f"gradient step {floor_ms:.2f} ms"
     )
@@ -117,8 +129,8 @@ def main() -> None:
             names = [n for n in names if n in args.maps]
         for seed in args.seeds:
             for name in names:
-                if (coll, name, seed, args.preset) in done:
-                    every.setdefault(coll, []).append(done[(coll, name, seed, args.preset)])
+                if (coll, name, seed, preset) in done:
+                    every.setdefault(coll, []).append(done[(coll, name, seed, preset)])
                     continue
                 problem = load_problem(name)
                 t0, c0 = time.perf_counter(), time.process_time()
@@ -133,7 +145,7 @@ def main() -> None:
                     "collection": coll,
                     "map": name,
                     "seed": seed,
-                    "preset": args.preset,
+                    "preset": preset,
                     "wall_s": wall,
                     "cpu_s": cpu,
                     "reached": plan.reached_goal,

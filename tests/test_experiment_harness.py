@@ -250,3 +250,22 @@ def test_end_to_end_tiny_run_and_resume(tmp_path: Path) -> None:
     assert float(by["dijkstra"]["L_path"]) < float(by["voronoi"]["L_path"])
     assert (tmp_path / "paths" / f"{spec.key}.json").exists()
     assert run_experiment([spec], csv_path, tmp_path, tmp_path / "pol", jobs=1) == 0
+
+
+def test_targets_count_only_the_papers_cases() -> None:
+    # A held-out TCFPP run that misses the goal with a long path must not move the targets
+    # of the frozen cases.
+    frozen = _synthetic()
+    extra = _row("dots-6.default.t1.s0", "heldout/s1-dots", "dijkstra", 10.0, 0.0, 0.0)
+    miss = _row(
+        "dots-6.default.t1.s0",
+        "heldout/s1-dots",
+        "tcfpp",
+        30.0,
+        0.0,
+        5.0,
+        tracking_reached_goal="True",
+    )
+    mixed = frozen + [{k: str(v) for k, v in r.items()} for r in (extra, miss)]
+    assert check_targets(mixed) == check_targets(frozen)
+    assert any("in 1/2" in line for line in check_targets(mixed))

@@ -162,3 +162,22 @@ def test_the_fast_preset_plans_a_bundled_problem_that_reaches_the_goal(tmp_path:
     assert meta["fast"]["teacher_reached_goal"] is True
     assert meta["fast"]["demo_transitions"] > 0
     assert meta["pipeline"]["fast"] == FastParams().to_dict()
+
+
+@pytest.mark.parametrize("value", ["0", "-5", "20000000"])
+def test_the_fast_preset_benchmark_refuses_a_bad_step_budget_by_name(value: str) -> None:
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[1]
+    done = subprocess.run(
+        [sys.executable, "benchmarks/fast_preset.py", "--timesteps", value, "--maps", "none"],
+        cwd=root,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin"},
+    )
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--timesteps" in lines[0]

@@ -159,8 +159,10 @@ def check_targets(rows: Sequence[dict[str, str]], variant: str = "default") -> l
     Fewer cable–obstacle contacts than Dijkstra in each group, a length within
     :data:`TARGET_LENGTH_RATIO` of Dijkstra's, no cable–robot contact in Scenario 1, and the
     goal reached in :data:`TARGET_GOAL_FRACTION` of the runs. Every target but the last is
-    judged on the runs whose plan reached the goal by tracking.
+    judged on the runs whose plan reached the goal by tracking. Only the paper's cases
+    (the frozen groups) count: the held-out and harder collections have tables of their own.
     """
+    rows = [r for r in rows if r.get("group") in GROUPS]
     by_key = _by_key(rows, variant)
     tc = [r for r in _ok(rows, variant) if r.get("method") == "tcfpp"]
     out = [_contact_target(by_key, group) for group in GROUPS]
