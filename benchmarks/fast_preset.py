@@ -48,7 +48,7 @@ from benchmarks.training import floor_s
 from tcfpp_core.learning.pipeline import PipelineParams, no_worse_than, train_and_plan
 from tcfpp_core.learning.presets import PRESETS, preset_params
 from tcfpp_core.maps import load_problem
-from tools.experiment.cases import COLLECTIONS
+from tools.experiment.cases import COLLECTION_LINK, COLLECTIONS
 
 TARGETS = {"median_s": 30.0, "p95_s": 90.0, "reached": 0.95, "no_worse": 0.95}
 
@@ -104,6 +104,13 @@ def main() -> None:
             sys.exit(2)
         params = replace(params, dqn=replace(params.dqn, total_timesteps=args.timesteps))
         preset = f"{args.preset}@{args.timesteps}"
+    for coll in args.collections:
+        if coll not in COLLECTIONS:
+            print(
+                f"fast_preset: --collections: unknown {coll!r}; known: {sorted(COLLECTIONS)}",
+                file=sys.stderr,
+            )
+            sys.exit(2)
     floor_ms = _floor_ms(params)
     print(
         f"preset {preset}: net {list(params.dqn.net_arch)}, budget "
@@ -127,6 +134,17 @@ def main() -> None:
         names = [n for group in COLLECTIONS[coll].values() for n in group]
         if args.maps:
             names = [n for n in names if n in args.maps]
+        # the harder group runs with its own links (training and tracking alike)
+        link = COLLECTION_LINK.get(coll)
+        run_params = (
+            params
+            if link is None
+            else replace(
+                params,
+                train_sim=replace(params.train_sim, link_length=link),
+                track_sim=replace(params.track_sim, link_length=link),
+            )
+        )
         for seed in args.seeds:
             for name in names:
                 if (coll, name, seed, preset) in done:
@@ -134,7 +152,7 @@ def main() -> None:
                     continue
                 problem = load_problem(name)
                 t0, c0 = time.perf_counter(), time.process_time()
-                plan = train_and_plan(problem, params, seed=seed)
+                plan = train_and_plan(problem, run_params, seed=seed)
                 wall = time.perf_counter() - t0
                 cpu = time.process_time() - c0
                 g = plan.guide_metrics

@@ -68,6 +68,21 @@ HELDOUT = {
     "two-bars-9": "898220678ef42ae2",
 }
 
+HARD = {
+    "complex-11": "4e4cbcdb73cdbf7d",
+    "complex-11-s2": "591d57e3eb8ecd98",
+    "complex-12": "bba01cd50d0f4fc8",
+    "complex-12-s2": "e629106fa5f5fc61",
+    "complex-13": "c226eea29aa85778",
+    "complex-13-s2": "2096e3d67313fe5c",
+    "complex-14": "ebb89197fc65130a",
+    "complex-14-s2": "19bf2bb5a3a4c646",
+    "complex-15": "4260601b8628fc01",
+    "complex-15-s2": "edb76dcf045c8216",
+}
+"""The harder Scenario 2 group's legs and the Scenario 1 maps they start from, frozen
+when they were generated, before any run on them."""
+
 
 def content_hash(name: str) -> str:
     """The first 16 hex digits of the SHA-256 of the bundled file's JSON, keys sorted."""
@@ -88,6 +103,18 @@ def test_the_frozen_collection_is_exactly_the_twenty_problems() -> None:
 @pytest.mark.parametrize("name", sorted(HELDOUT))
 def test_a_heldout_problem_keeps_its_content(name: str) -> None:
     assert content_hash(name) == HELDOUT[name]
+
+
+@pytest.mark.parametrize("name", sorted(HARD))
+def test_a_hard_problem_keeps_its_content(name: str) -> None:
+    assert content_hash(name) == HARD[name]
+
+
+def test_the_hard_problems_match_their_generator() -> None:
+    from tools.mapgen.heldout import _hard_all
+
+    for data in _hard_all():
+        assert load_map_dict(data["name"]) == json.loads(json.dumps(data))
 
 
 def test_the_heldout_collection_is_twenty_new_problems_of_the_same_groups() -> None:

@@ -51,8 +51,8 @@ HARD_GROUPS: dict[str, tuple[str, ...]] = {
 }
 """The harder Scenario 2 group: legs of 11–19 m whose deployed cable touches obstacles on
 the way but not at the start, so that the guide alone has contacts. Its problems come from
-``python -m tools.mapgen.heldout --parts hard`` and are not bundled yet: running this
-collection fails with "unknown map" until they are."""
+``python -m tools.mapgen.heldout --parts hard``; every run on them uses
+:data:`COLLECTION_LINK`'s links."""
 
 COLLECTIONS: dict[str, dict[str, tuple[str, ...]]] = {
     "frozen": GROUPS,
@@ -60,6 +60,11 @@ COLLECTIONS: dict[str, dict[str, tuple[str, ...]]] = {
     "hard": HARD_GROUPS,
 }
 """Collection name -> its groups."""
+
+COLLECTION_LINK: dict[str, float] = {"hard": 1.0}
+"""Collection -> the cable link length ℓ [m] of every run on it (training and each method's
+tracking) when the variant sets none; the others use the simulator's 0.2 m. The harder
+group is defined with the paper's unit links (``tools.mapgen.heldout.HARD_LINK``)."""
 
 ALL_GROUPS: dict[str, tuple[str, ...]] = {
     **GROUPS,
@@ -191,8 +196,13 @@ class RunSpec:
 
     @property
     def link_length(self) -> float | None:
-        """The cable link length [m] of a ``link-X`` variant, else ``None`` (0.2 m)."""
-        return self._value("link-")
+        """The cable link length [m] of a ``link-X`` variant, else the collection's
+        (:data:`COLLECTION_LINK`), else ``None`` (the simulator's 0.2 m)."""
+        own = self._value("link-")
+        if own is not None:
+            return own
+        collection = self.group.split("/")[0] if "/" in self.group else "frozen"
+        return COLLECTION_LINK.get(collection)
 
     @property
     def guide_margin(self) -> float | None:

@@ -17,7 +17,10 @@ set is drawn once by the same rules with new seeds and nothing is tuned on it:
   the paper's Scenario 2 as we can make it: the leg's reference path is 11–19 m long and
   tracking its guide drags the deployed cable against obstacles somewhere on the way, but
   not at the first steps (the cable does not start pressed against an obstacle). There the
-  guide alone has contacts, so the learning has something to win.
+  guide alone has contacts, so the learning has something to win. The group is tracked
+  with the paper's unit links (:data:`HARD_LINK`): with our 0.2 m links a dragged cable
+  follows the robot's own path too closely to touch an obstacle the guide keeps clear of
+  (``--survey I --link 0.2`` shows it), so no leg passes the rule.
 
 Every map passes :func:`tools.mapgen.scenario1.check_map` (the gap rules, reachability
 and a cable at least 1.15 times the base→start→goal route); the cable is 1.3 times it,
@@ -36,6 +39,7 @@ import contextlib
 import math
 import sys
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -46,6 +50,7 @@ from tcfpp_core.exceptions import TcfppError
 from tcfpp_core.geometry.polyline import path_length
 from tcfpp_core.problem import Problem, problem_from_dict
 from tcfpp_core.sim.evaluate import Evaluation
+from tcfpp_core.sim.params import DEFAULT_SIM
 from tools.mapgen._writer import BUNDLED_DATA, write_or_check
 from tools.mapgen.scenario1 import (
     _LAYOUT,
@@ -64,7 +69,7 @@ from tools.mapgen.scenario1 import (
 )
 from tools.mapgen.scenario2 import build_scenario2
 
-__all__ = ["HARD_LEG_RANGE", "SEED_BASE", "build_all", "hard_leg_ok", "main"]
+__all__ = ["HARD_LEG_RANGE", "HARD_LINK", "SEED_BASE", "build_all", "hard_leg_ok", "main"]
 
 SEED_BASE = 20270
 """Map ``<family>-<i>`` is drawn from ``numpy.random.default_rng(SEED_BASE + i)`` (the
@@ -72,6 +77,10 @@ family's own stream: each family draws from a generator of its own)."""
 
 HARD_LEG_RANGE = (11.0, 19.0)
 """Length of the harder group's reference path [m] (the paper's Scenario 2 legs)."""
+
+HARD_LINK = 1.0
+"""Cable link length ℓ [m] of the harder group, in its rule and in every run on it: the
+unit links of the paper's Eq. 6–7 (the other groups use the simulator's 0.2 m)."""
 
 _QUIET_STEPS = 5
 """The harder group's cable touches no obstacle in its first steps of tracking [steps]."""
@@ -270,9 +279,11 @@ def _hard_leg(
     note: str = "",
     first_leg: str = "guide",
     cable_slack: float | None = None,
+    link: float = HARD_LINK,
 ) -> dict[str, Any]:
-    """The Scenario 2 generator with the harder group's settings on map ``s1`` (the last
-    two: see :func:`tools.mapgen.scenario2.build_scenario2`)."""
+    """The Scenario 2 generator with the harder group's settings on map ``s1``, its legs
+    tracked with links of ``link`` [m] (``first_leg``, ``cable_slack``: see
+    :func:`tools.mapgen.scenario2.build_scenario2`)."""
     return build_scenario2(
         s1["name"],
         source=problem_from_dict(s1),
@@ -283,6 +294,7 @@ def _hard_leg(
         note=note,
         first_leg=first_leg,
         cable_slack=cable_slack,
+        sim=replace(DEFAULT_SIM, link_length=link),
     )
 
 
@@ -291,8 +303,8 @@ def _hard(i: int) -> tuple[dict[str, Any], dict[str, Any]]:
     again (same stream) until a leg passes :func:`hard_leg_ok`."""
     rng = np.random.default_rng(SEED_BASE + 200 + i)
     note = (
-        " Harder group: a leg of 11-19 m whose deployed cable touches obstacles "
-        "on the way, not at the start."
+        " Harder group: a leg of 11-19 m whose deployed cable, tracked with unit links "
+        "(1 m), touches obstacles on the way, not at the start."
     )
     for _ in range(50):
         s1 = _complex(i, rng)
@@ -310,13 +322,15 @@ def survey_hard(
     limit: int = _HARD_CANDIDATES,
     first_leg: str = "guide",
     cable_slack: float | None = None,
+    link: float = HARD_LINK,
 ) -> list[dict[str, Any]]:
     """What stops the harder group: for ``draws`` maps of ``complex-<i>``'s stream, every
     candidate leg that :func:`tools.mapgen.scenario2.build_scenario2` tracks (all its
     other checks passed), with its reference length, the guide tracking's cable–obstacle
     contact steps, the first step with one (``None``: none) and the cable's least
     distance to an obstacle over the tracking [m]. ``first_leg`` and ``cable_slack`` try
-    other ways of laying the cable (see :func:`tools.mapgen.scenario2.build_scenario2`)."""
+    other ways of laying the cable (see :func:`tools.mapgen.scenario2.build_scenario2`);
+    ``link`` is the link length [m] of the legs' tracking."""
     rng = np.random.default_rng(SEED_BASE + 200 + i)
     rows: list[dict[str, Any]] = []
     for d in range(draws):
@@ -352,7 +366,7 @@ def survey_hard(
 
         # no candidate is accepted (the survey accepts none), so this always raises
         with contextlib.suppress(TcfppError):
-            _hard_leg(i, s1, record, limit, first_leg=first_leg, cable_slack=cable_slack)
+            _hard_leg(i, s1, record, limit, first_leg=first_leg, cable_slack=cable_slack, link=link)
     return rows
 
 
@@ -391,6 +405,17 @@ def _at_least_one(text: str) -> float:
     return v
 
 
+def _positive(text: str) -> float:
+    """``--link``: a finite number > 0."""
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not math.isfinite(v) or v <= 0.0:
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
+    return v
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Write (or with ``--check`` compare) ``maps/data/heldout/<name>.json``, each part as
     soon as it is built."""
@@ -420,16 +445,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="with --survey: give each leg a cable this many times the taut length its "
         "reference class needs at the goal",
     )
+    ap.add_argument(
+        "--link",
+        type=_positive,
+        default=HARD_LINK,
+        help=f"with --survey: the cable link length [m] of the legs' tracking "
+        f"(default {HARD_LINK:g}, the harder group's; the simulator's own is 0.2)",
+    )
     args = ap.parse_args(argv)
     if args.survey is not None:
-        rows = survey_hard(args.survey, args.draws, args.limit, args.first_leg, args.cable_slack)
+        rows = survey_hard(
+            args.survey, args.draws, args.limit, args.first_leg, args.cable_slack, args.link
+        )
         lo, hi = HARD_LEG_RANGE
         ranged = [r for r in rows if lo <= r["length_m"] <= hi]
         touching = [r for r in ranged if r["n_co_steps"] > 0]
         clear = [r["least_clearance_m"] for r in rows if r["start_clearance_m"] > 0.02]
         least = min(clear, default=math.nan)
         print(
-            f"complex-{args.survey}, {args.draws} map(s), up to {args.limit} goals each: "
+            f"complex-{args.survey}, {args.draws} map(s), up to {args.limit} goals each, "
+            f"links of {args.link:g} m: "
             f"{len(rows)} legs tracked, {len(ranged)} of {lo:g}-{hi:g} m, "
             f"{sum(r['n_co_steps'] > 0 for r in rows)} with cable-obstacle contact along "
             f"the guide ({len(touching)} of them in range), "

@@ -69,6 +69,7 @@ from tcfpp_core.mission.settle import settle_cable
 from tcfpp_core.mission.state import CableState, PoseTuple, advance, initial_state
 from tcfpp_core.problem import Problem, Robot, problem_from_dict, problem_to_dict
 from tcfpp_core.sim.evaluate import Evaluation, evaluate_path
+from tcfpp_core.sim.params import DEFAULT_SIM, SimParams
 from tcfpp_core.sim.robot import ACTIONS
 from tcfpp_core.sim.simulator import TetheredSim
 from tools.mapgen._writer import BUNDLED_DATA, write_or_check
@@ -196,6 +197,7 @@ def build_scenario2(
     shuffle_seed: int | None = None,
     first_leg: str = "guide",
     cable_slack: float | None = None,
+    sim: SimParams = DEFAULT_SIM,
 ) -> dict[str, Any]:
     """The Scenario 2 problem JSON generated from the bundled Scenario 1 map ``name``.
 
@@ -218,6 +220,9 @@ def build_scenario2(
         cable_slack: give each candidate leg a cable this many times the taut length its
             reference class needs at the goal (at least the deployed length plus 0.2 m),
             instead of the Scenario 1 map's: a cable that runs nearly taut by the goal.
+        sim: the simulation settings of the candidate leg's guide tracking, the one that
+            ``accept`` judges (the harder group tracks with the paper's unit links); the
+            Scenario 1 run that lays the cable keeps the defaults.
 
     Raises:
         InvalidProblem: the Scenario 1 tracking did not reach its goal, or no next goal
@@ -280,7 +285,7 @@ def build_scenario2(
             guide = _guide(leg)
             if guide is None:
                 continue
-            ev = evaluate_path(leg, guide, record_trace=accept is not None)
+            ev = evaluate_path(leg, guide, sim, record_trace=accept is not None)
             if not ev.metrics.reached_goal:
                 continue  # the cable's full length stops the robot short of the goal
             if accept is not None and not accept(leg, route, ev):
