@@ -20,6 +20,10 @@ cost of one gradient step of the fast preset's network (``floor_ms``, measured o
 invocation, as in ``benchmarks/training.py``), and the summary gives the median of it next
 to the times: runs recorded on different machines read against it.
 
+The collections are the harness's (``frozen``, ``heldout``, ``hard``); the harder group
+runs with its own cable links (``COLLECTION_LINK``: the paper's unit links), training and
+tracking alike, as in the harness.
+
 ``--jsonl`` keeps every run and makes the benchmark resumable: runs already in the file
 (same collection, problem, seed and preset) are not run again but count in the summary.
 ``--timesteps N`` changes the preset's step budget (to ask whether a larger one helps);

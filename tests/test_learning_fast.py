@@ -181,3 +181,22 @@ def test_the_fast_preset_benchmark_refuses_a_bad_step_budget_by_name(value: str)
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and "--timesteps" in lines[0]
+
+
+def test_the_fast_preset_benchmark_refuses_an_unknown_collection_by_name() -> None:
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[1]
+    done = subprocess.run(
+        [sys.executable, "benchmarks/fast_preset.py", "--collections", "frozen", "nope"],
+        cwd=root,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin"},
+    )
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--collections" in lines[0] and "'nope'" in lines[0]
+    assert done.stdout == ""  # refused before measuring or running anything
