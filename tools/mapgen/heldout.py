@@ -394,26 +394,23 @@ def build_all() -> list[dict[str, Any]]:
     return s1 + _scenario2(s1) + _hard_all()
 
 
-def _at_least_one(text: str) -> float:
-    """``--cable-slack``: a finite number ≥ 1 (a cable shorter than taut never fits)."""
-    try:
-        v = float(text)
-    except ValueError:
-        v = math.nan
-    if not math.isfinite(v) or v < 1.0:
-        raise argparse.ArgumentTypeError(f"must be a finite number >= 1, got {text!r}")
-    return v
+def _finite_number(low: float, strict: bool) -> Callable[[str], float]:
+    """An argparse type: a finite number ``> low`` (``strict``) or ``>= low``
+    (``--link`` > 0; ``--cable-slack`` >= 1, a cable shorter than taut never fits)."""
+    sign = ">" if strict else ">="
 
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            v = math.nan
+        if not math.isfinite(v) or (v <= low if strict else v < low):
+            raise argparse.ArgumentTypeError(
+                f"must be a finite number {sign} {low:g}, got {text!r}"
+            )
+        return v
 
-def _positive(text: str) -> float:
-    """``--link``: a finite number > 0."""
-    try:
-        v = float(text)
-    except ValueError:
-        v = math.nan
-    if not math.isfinite(v) or v <= 0.0:
-        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
-    return v
+    return parse
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -441,13 +438,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     ap.add_argument(
         "--cable-slack",
-        type=_at_least_one,
+        type=_finite_number(1.0, strict=False),
         help="with --survey: give each leg a cable this many times the taut length its "
         "reference class needs at the goal",
     )
     ap.add_argument(
         "--link",
-        type=_positive,
+        type=_finite_number(0.0, strict=True),
         default=HARD_LINK,
         help=f"with --survey: the cable link length [m] of the legs' tracking "
         f"(default {HARD_LINK:g}, the harder group's; the simulator's own is 0.2)",
