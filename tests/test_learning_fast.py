@@ -5,6 +5,8 @@ the goal on a bundled problem (its wall time is the benchmark's, ``benchmarks/fa
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -164,38 +166,29 @@ def test_the_fast_preset_plans_a_bundled_problem_that_reaches_the_goal(tmp_path:
     assert meta["pipeline"]["fast"] == FastParams().to_dict()
 
 
-@pytest.mark.parametrize("value", ["0", "-5", "20000000"])
-def test_the_fast_preset_benchmark_refuses_a_bad_step_budget_by_name(value: str) -> None:
-    import subprocess
-    import sys
-
+def _benchmark(*args: str) -> subprocess.CompletedProcess[str]:
+    """``benchmarks/fast_preset.py`` with ``args``, as a user runs it."""
     root = Path(__file__).resolve().parents[1]
-    done = subprocess.run(
-        [sys.executable, "benchmarks/fast_preset.py", "--timesteps", value, "--maps", "none"],
+    return subprocess.run(
+        [sys.executable, "benchmarks/fast_preset.py", *args],
         cwd=root,
         capture_output=True,
         text=True,
         timeout=120,
         env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin"},
     )
+
+
+@pytest.mark.parametrize("value", ["0", "-5", "20000000"])
+def test_the_fast_preset_benchmark_refuses_a_bad_step_budget_by_name(value: str) -> None:
+    done = _benchmark("--timesteps", value, "--maps", "none")
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and "--timesteps" in lines[0]
 
 
 def test_the_fast_preset_benchmark_refuses_an_unknown_collection_by_name() -> None:
-    import subprocess
-    import sys
-
-    root = Path(__file__).resolve().parents[1]
-    done = subprocess.run(
-        [sys.executable, "benchmarks/fast_preset.py", "--collections", "frozen", "nope"],
-        cwd=root,
-        capture_output=True,
-        text=True,
-        timeout=120,
-        env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin"},
-    )
+    done = _benchmark("--collections", "frozen", "nope")
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and "--collections" in lines[0] and "'nope'" in lines[0]

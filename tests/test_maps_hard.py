@@ -14,7 +14,6 @@ from tcfpp_core.sim.params import DEFAULT_SIM
 from tools.experiment.cases import COLLECTION_LINK, COLLECTIONS, RunSpec, build_specs
 from tools.experiment.run import pipeline_params
 from tools.mapgen.heldout import _QUIET_STEPS, HARD_LEG_RANGE, HARD_LINK, hard_leg_ok
-from tools.mapgen.heldout import main as heldout_main
 from tools.mapgen.scenario2 import _guide, _reference
 
 HARD = COLLECTIONS["hard"]["s2-hard"]
@@ -53,13 +52,3 @@ def test_every_run_on_the_hard_collection_uses_unit_links() -> None:
         spec = RunSpec(group, name, 0, learner="tcfpp-fast")
         assert spec.link_length is None
         assert pipeline_params(spec).track_sim.link_length == DEFAULT_SIM.link_length
-
-
-@pytest.mark.parametrize("link", ["0", "-1", "inf", "short"])
-def test_the_survey_refuses_a_link_that_is_not_positive(
-    link: str, capsys: pytest.CaptureFixture[str]
-) -> None:
-    with pytest.raises(SystemExit) as done:
-        heldout_main(["--survey", "11", "--link", link])
-    assert done.value.code == 2
-    assert "--link: must be a finite number > 0" in capsys.readouterr().err

@@ -151,13 +151,19 @@ def test_a_cable_cut_to_the_taut_length_is_shorter_and_still_fits() -> None:
     assert after.feasible and after.h_signature == before.h_signature
 
 
-@pytest.mark.parametrize("slack", ["0.9", "nan", "lots"])
-def test_the_survey_refuses_a_cable_slack_below_one(
-    slack: str, capsys: pytest.CaptureFixture[str]
+@pytest.mark.parametrize(
+    ("option", "value", "rule"),
+    [
+        *(("--cable-slack", v, ">= 1") for v in ("0.9", "nan", "lots")),
+        *(("--link", v, "> 0") for v in ("0", "-1", "inf", "short")),
+    ],
+)
+def test_the_survey_refuses_a_number_out_of_range_by_name(
+    option: str, value: str, rule: str, capsys: pytest.CaptureFixture[str]
 ) -> None:
     from tools.mapgen.heldout import main as heldout_main
 
     with pytest.raises(SystemExit) as done:
-        heldout_main(["--survey", "11", "--cable-slack", slack])
+        heldout_main(["--survey", "11", option, value])
     assert done.value.code == 2
-    assert "--cable-slack: must be a finite number >= 1" in capsys.readouterr().err
+    assert f"{option}: must be a finite number {rule}" in capsys.readouterr().err
