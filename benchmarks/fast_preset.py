@@ -53,6 +53,7 @@ from tcfpp_core.learning.pipeline import PipelineParams, no_worse_than, train_an
 from tcfpp_core.learning.presets import PRESETS, preset_params
 from tcfpp_core.maps import load_problem
 from tools.experiment.cases import COLLECTION_LINK, COLLECTIONS
+from tools.experiment.run import with_link
 
 TARGETS = {"median_s": 30.0, "p95_s": 90.0, "reached": 0.95, "no_worse": 0.95}
 
@@ -140,15 +141,7 @@ def main() -> None:
             names = [n for n in names if n in args.maps]
         # the harder group runs with its own links (training and tracking alike)
         link = COLLECTION_LINK.get(coll)
-        run_params = (
-            params
-            if link is None
-            else replace(
-                params,
-                train_sim=replace(params.train_sim, link_length=link),
-                track_sim=replace(params.track_sim, link_length=link),
-            )
-        )
+        run_params = params if link is None else with_link(params, link)
         for seed in args.seeds:
             for name in names:
                 if (coll, name, seed, preset) in done:

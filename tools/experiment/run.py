@@ -22,7 +22,7 @@ from typing import Any
 from tcfpp_core._types import HSignature, Polyline
 from tools.experiment.cases import RunSpec
 
-__all__ = ["CSV_FIELDS", "guide_row", "pipeline_params", "run_spec"]
+__all__ = ["CSV_FIELDS", "guide_row", "pipeline_params", "run_spec", "with_link"]
 
 CSV_FIELDS = (
     "key",
@@ -71,6 +71,16 @@ def _row_of(m: Any) -> dict[str, Any]:
     }
 
 
+def with_link(params: Any, link: float) -> Any:
+    """``params`` (a ``PipelineParams``) with cable links of ``link`` [m] in training and
+    in tracking alike."""
+    return replace(
+        params,
+        train_sim=replace(params.train_sim, link_length=link),
+        track_sim=replace(params.track_sim, link_length=link),
+    )
+
+
 def pipeline_params(spec: RunSpec) -> Any:
     """The pipeline settings of a run: the learner's preset, the budget and the variant's
     reward, link length or guide margin."""
@@ -83,11 +93,7 @@ def pipeline_params(spec: RunSpec) -> Any:
         use_reference=spec.use_reference,
     )
     if spec.link_length is not None:
-        out = replace(
-            out,
-            train_sim=replace(out.train_sim, link_length=spec.link_length),
-            track_sim=replace(out.track_sim, link_length=spec.link_length),
-        )
+        out = with_link(out, spec.link_length)
     if spec.guide_margin is not None:
         out = replace(out, guide=replace(out.guide, margin=spec.guide_margin))
     return out
