@@ -223,6 +223,23 @@ def test_every_run_table_has_one_line_per_case_and_seed_in_group_order() -> None
     assert body[0][2] == "no" and body[3][4] == "–"
 
 
+def test_other_learners_runs_stay_out_of_the_table1_report() -> None:
+    # A fast-preset run records its own baselines under its own key; they must not add
+    # Dijkstra rows to Table 2 or lines to the every-run table.
+    k = "dots-1.default.tcfpp-fast.t1.s0"
+    other = [
+        _row(k, "s1-dots", "dijkstra", 30.0, 60.0, 0.0),
+        _row(k, "s1-dots", "voronoi", 30.0, 0.0, 0.0),
+        _row(k, "s1-dots", "tcfpp-fast", 30.0, 0.0, 0.0, tracking_reached_goal="True"),
+    ]
+    rows = _synthetic() + [{a: str(v) for a, v in r.items()} for r in other]
+    means = group_means(rows)["s1-dots"]
+    assert means["dijkstra"]["n"] == 2
+    assert means["dijkstra"]["L_path"] == pytest.approx(9.0)
+    assert len(runs_markdown(rows).splitlines()) == 2 + 2
+    assert "2 (1 reached)" in table2_markdown(rows)
+
+
 def test_table_shows_the_paper_beside_ours() -> None:
     table = table2_markdown(_synthetic())
     assert f"9.00 ({PAPER_TABLE2['s1-dots']['dijkstra'][0]:g})" in table

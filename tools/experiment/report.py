@@ -49,7 +49,18 @@ def _truthy(v: str | None) -> bool:
 
 
 def _ok(rows: Sequence[dict[str, str]], variant: str) -> list[dict[str, str]]:
-    return [r for r in rows if r.get("variant") == variant and not r.get("error")]
+    """The finished rows of ``variant`` from the runs of the Table 1 learner (``tcfpp``).
+
+    The runs of the other learners record their own baseline rows under their own keys;
+    those belong to the complete tables (:mod:`tools.experiment.stats`), and counting them
+    here would repeat every baseline once per learner run.
+    """
+    table1 = {r.get("key") for r in rows if r.get("method") == "tcfpp"}
+    return [
+        r
+        for r in rows
+        if r.get("variant") == variant and not r.get("error") and r.get("key") in table1
+    ]
 
 
 def _by_key(rows: Sequence[dict[str, str]], variant: str) -> dict[str, dict[str, dict[str, str]]]:
@@ -65,10 +76,10 @@ def group_means(
 ) -> dict[str, dict[str, dict[str, Any]]]:
     """group -> method -> {L_path, N_co, N_cr (means), n (rows), reached (TCFPP goal count)}.
 
-    Baseline means are over every finished run of the group. TCFPP means are over the runs
-    whose plan reached the goal by tracking only (a failed attempt's length and contact
-    rates say nothing about the planner's paths); ``n`` counts all TCFPP runs, ``reached``
-    those.
+    Baseline means are over every finished Table 1 run of the group. TCFPP means are over
+    the runs whose plan reached the goal by tracking only (a failed attempt's length and
+    contact rates say nothing about the planner's paths); ``n`` counts all TCFPP runs,
+    ``reached`` those.
     """
     out: dict[str, dict[str, dict[str, Any]]] = {}
     ok = _ok(rows, variant)
