@@ -20,6 +20,7 @@ from tools.experiment.cases import (
     PAPER_TABLE2,
     PAPER_TABLE3,
 )
+from tools.experiment.stats import learner_of
 
 __all__ = [
     "check_targets",
@@ -55,11 +56,12 @@ def _ok(rows: Sequence[dict[str, str]], variant: str) -> list[dict[str, str]]:
     those belong to the complete tables (:mod:`tools.experiment.stats`), and counting them
     here would repeat every baseline once per learner run.
     """
-    table1 = {r.get("key") for r in rows if r.get("method") == "tcfpp"}
     return [
         r
         for r in rows
-        if r.get("variant") == variant and not r.get("error") and r.get("key") in table1
+        if r.get("variant") == variant
+        and not r.get("error")
+        and learner_of(r.get("key", "")) == "tcfpp"
     ]
 
 
