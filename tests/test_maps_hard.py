@@ -42,10 +42,10 @@ def test_a_hard_leg_meets_the_rule_with_unit_links(name: str) -> None:
 
 
 def test_every_run_on_the_hard_collection_uses_unit_links() -> None:
-    assert COLLECTION_LINK == {"hard": 1.0}  # the paper's unit links, no other collection
+    assert COLLECTION_LINK == {"hard": HARD_LINK}
     (spec,) = build_specs(["hard/s2-hard"], [0], maps=[HARD[0]], learners=["tcfpp-fast"])
     params = pipeline_params(spec)
-    assert params.train_sim.link_length == params.track_sim.link_length == 1.0
+    assert params.train_sim.link_length == params.track_sim.link_length == HARD_LINK
     # a link-X variant still sets its own links; the other collections keep the default
     assert RunSpec("hard/s2-hard", HARD[0], 0, variant="link-0.5").link_length == 0.5
     for group, name in (("s2-dots", "dots-1-s2"), ("heldout/s2-dots", "dots-6-s2")):
