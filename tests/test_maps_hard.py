@@ -42,7 +42,8 @@ def test_a_hard_leg_meets_the_rule_with_unit_links(name: str) -> None:
 
 
 def test_every_run_on_the_hard_collection_uses_unit_links() -> None:
-    assert COLLECTION_LINK == {"hard": HARD_LINK}
+    assert COLLECTION_LINK == {"hard": 1.0}  # the paper's unit links (Eq. 6–7)
+    assert HARD_LINK == 1.0
     (spec,) = build_specs(["hard/s2-hard"], [0], maps=[HARD[0]], learners=["tcfpp-fast"])
     params = pipeline_params(spec)
     assert params.train_sim.link_length == params.track_sim.link_length == HARD_LINK

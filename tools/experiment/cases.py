@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from tools.mapgen.hard import HARD_LINK
+
 __all__ = [
     "ALL_GROUPS",
     "COLLECTIONS",
@@ -61,10 +63,10 @@ COLLECTIONS: dict[str, dict[str, tuple[str, ...]]] = {
 }
 """Collection name -> its groups."""
 
-COLLECTION_LINK: dict[str, float] = {"hard": 1.0}
+COLLECTION_LINK: dict[str, float] = {"hard": HARD_LINK}
 """Collection -> the cable link length ℓ [m] of every run on it (training and each method's
 tracking) when the variant sets none; the others use the simulator's 0.2 m. The harder
-group is defined with the paper's unit links (``tools.mapgen.heldout.HARD_LINK``)."""
+group is defined with the paper's unit links (:data:`tools.mapgen.hard.HARD_LINK`)."""
 
 ALL_GROUPS: dict[str, tuple[str, ...]] = {
     **GROUPS,

@@ -52,6 +52,7 @@ from tcfpp_core.problem import Problem, problem_from_dict
 from tcfpp_core.sim.evaluate import Evaluation
 from tcfpp_core.sim.params import DEFAULT_SIM
 from tools.mapgen._writer import BUNDLED_DATA, write_or_check
+from tools.mapgen.hard import HARD_LEG_RANGE, HARD_LINK
 from tools.mapgen.scenario1 import (
     _LAYOUT,
     _MIN_GAP,
@@ -74,13 +75,6 @@ __all__ = ["HARD_LEG_RANGE", "HARD_LINK", "SEED_BASE", "build_all", "hard_leg_ok
 SEED_BASE = 20270
 """Map ``<family>-<i>`` is drawn from ``numpy.random.default_rng(SEED_BASE + i)`` (the
 family's own stream: each family draws from a generator of its own)."""
-
-HARD_LEG_RANGE = (11.0, 19.0)
-"""Length of the harder group's reference path [m] (the paper's Scenario 2 legs)."""
-
-HARD_LINK = 1.0
-"""Cable link length ℓ [m] of the harder group, in its rule and in every run on it: the
-unit links of the paper's Eq. 6–7 (the other groups use the simulator's 0.2 m)."""
 
 _QUIET_STEPS = 5
 """The harder group's cable touches no obstacle in its first steps of tracking [steps]."""
