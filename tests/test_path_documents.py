@@ -68,15 +68,19 @@ def test_the_apis_answers_feed_simulate_and_render(
     prob = tmp_path / "problem.json"
     prob.write_text(json.dumps(problem))
     ref = tmp_path / "ref.json"
-    ref.write_text(client.post("/v1/reference-paths", json=problem).text)
-    evaluation = client.post(
+    answer = client.post("/v1/reference-paths", json=problem)
+    assert answer.status_code == 200, answer.text
+    ref.write_text(answer.text)
+    response = client.post(
         "/v1/evaluations",
         json={
             "problem": problem,
             "path": json.loads(ref.read_text())["reference_path"],
             "record_trace": True,
         },
-    ).json()
+    )
+    assert response.status_code == 200, response.text
+    evaluation = response.json()
     assert main(["simulate", str(prob), "--path", str(ref)]) == 0
     metrics = json.loads(capsys.readouterr().out)
     assert metrics == evaluation["metrics"]
