@@ -13,7 +13,9 @@ field use without the service:
   robot drove the open leg's plan; prints the mission's state and history;
 * ``show FILE [--png OUT.png]``: print the mission (or draw it).
 
-The file is the mission's JSON (``format: tcfpp-mission/1``), rewritten atomically (a
+The file is the mission's stored JSON (``format: tcfpp-mission/1``; its states and legs
+in the map's grid frame, see :mod:`tcfpp_core.mission.mission`; ``show`` prints them in
+the map frame, as every answer is), rewritten atomically (a
 temporary file renamed over it) under an exclusive lock on ``FILE.lock``, so two commands
 on one file never interleave. Bad input: exit code 2 and one line on stderr.
 """
@@ -107,7 +109,7 @@ def _save(path: Path, mission: Mission) -> None:
 def _summary(mission: Mission) -> dict[str, Any]:
     open_leg = mission.open_leg
     return {
-        "state": mission.state.to_dict(),
+        "state": mission.state.to_dict(mission.map.frame),
         "open_leg": None if open_leg is None else open_leg.index,
         "legs": len(mission.legs),
         "history": mission.history(),
@@ -171,7 +173,7 @@ def run(args: argparse.Namespace) -> int:
             out.write_bytes(render_mission_png(mission))
             print_json({"out": str(out)})
         else:
-            print_json({**mission.to_dict(), "history": mission.history()})
+            print_json({**mission.to_dict(mission.map.frame), "history": mission.history()})
         return 0
     with _locked(path):
         mission = _load(path)

@@ -81,7 +81,7 @@ def mission_view(rec: MissionRecord, mission: Mission | None = None) -> dict[str
     m = mission or mission_from_dict(rec.doc)
     legs = []
     for leg in m.legs:
-        view = leg.to_dict()
+        view = leg.to_dict(m.map.frame)
         view["training_job"] = rec.jobs.get(leg.index)
         legs.append(view)
     open_leg = m.open_leg
@@ -92,11 +92,11 @@ def mission_view(rec: MissionRecord, mission: Mission | None = None) -> dict[str
         "updated_at": _iso(rec.updated_at),
         "problem": dict(m.problem),
         "planner": rec.doc.get("planner"),
-        "state": m.state.to_dict(),
+        "state": m.state.to_dict(m.map.frame),
         "open_leg": None if open_leg is None else open_leg.index,
         "legs": legs,
         "history": m.history(),
-        "states": [s.to_dict() for s in m.states],
+        "states": [s.to_dict(m.map.frame) for s in m.states],
     }
 
 

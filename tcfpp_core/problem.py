@@ -561,22 +561,27 @@ def map_from_dict(data: object, *, max_obstacles: int = MAX_OBSTACLES) -> WorldM
 
 
 def _check_disc_free(wmap: WorldMap, p: Point, radius: float, where: str, what: str) -> None:
+    """``p`` (grid frame) a free position of a disc of ``radius``; the errors give the
+    position in the map frame, where the caller gave it."""
     x, y = p
+    mx, my = wmap.frame.to_map(p)
     tol = ENDPOINT_TOLERANCE
     if not (
         radius - tol <= x <= wmap.width - radius + tol
         and radius - tol <= y <= wmap.height - radius + tol
     ):
+        box = f"[0, {wmap.width:g}] x [0, {wmap.height:g}]"
+        if not wmap.frame.is_identity:
+            box += " of the grid frame (map.frame)"
         raise InvalidProblem(
-            f"{what} at ({x:g}, {y:g}) with radius {radius:g} is not inside the map "
-            f"[0, {wmap.width:g}] x [0, {wmap.height:g}]",
+            f"{what} at ({mx:g}, {my:g}) with radius {radius:g} is not inside the map {box}",
             where,
         )
     pt = ShapelyPoint(x, y)
     b = wmap.boundary_shape
     if b is not None and (not b.covers(pt) or b.exterior.distance(pt) < radius - tol):
         raise InvalidProblem(
-            f"{what} at ({x:g}, {y:g}) with radius {radius:g} is not inside the free-space "
+            f"{what} at ({mx:g}, {my:g}) with radius {radius:g} is not inside the free-space "
             "boundary (map.boundary)",
             where,
         )
@@ -585,7 +590,7 @@ def _check_disc_free(wmap: WorldMap, p: Point, radius: float, where: str, what: 
         if d < radius - tol:
             inside = "inside" if d == 0.0 else f"within {radius:g} m of"
             raise InvalidProblem(
-                f"{what} at ({x:g}, {y:g}) is {inside} obstacle {k + 1} (map.obstacles[{k}])",
+                f"{what} at ({mx:g}, {my:g}) is {inside} obstacle {k + 1} (map.obstacles[{k}])",
                 where,
             )
 

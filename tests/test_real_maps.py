@@ -12,16 +12,21 @@ import json
 import math
 import subprocess
 import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 from scipy import ndimage
 
+from tcfpp_core.exceptions import InvalidProblem
 from tcfpp_core.homotopy.reference import compute_reference_path
 from tcfpp_core.maps.mapio import import_map_server
 from tcfpp_core.maps.mapio.mapserver import read_pgm
+from tcfpp_core.mission import mission_from_dict, new_mission, report_progress, request_leg
 from tcfpp_core.problem import problem_from_dict
+from tests.mission_helpers import poses_along
 
 REPO = Path(__file__).resolve().parent.parent
 DATA = REPO / "tests" / "data" / "maps"
@@ -272,3 +277,104 @@ def test_an_evaluation_answers_in_the_map_frame() -> None:
     assert out["final_cable"][0] == pytest.approx(to_turned((-1.6, -1.6)), abs=1e-6)
     last = out["trace"]["steps"][-1]
     assert last["pose"][:2] == pytest.approx([fx, fy], abs=1e-5)
+
+
+def test_a_mission_on_a_turned_origin_carries_the_same_cable_as_on_the_plain_one() -> None:
+    """Three legs on the sandbox, once in its own frame and once with the origin moved to
+    (3, -2) and turned by 0.6 rad: the same grid, so in the mission's JSON every leg's
+    class, taut length and remaining length must agree, and every goal, guide, pose and
+    cable node must be the plain one moved into the turned frame. The first leg is reported
+    as driven along its guide (map frame, as a robot reports it); the second is not
+    reported, so the simulator drives it at the next request; the third is reported with
+    a measured cable, the second state's cable moved to the goal."""
+    yaw, ox, oy = 0.6, 3.0, -2.0
+    turned_yaml = SANDBOX_YAML.replace(
+        "origin: [-10.000000, -10.000000, 0.000000]", f"origin: [{ox}, {oy}, {yaw}]"
+    )
+    c, s = math.cos(yaw), math.sin(yaw)
+
+    def plain_frame(p: Sequence[float]) -> list[float]:
+        return [float(v) for v in p]
+
+    def turned_frame(p: Sequence[float]) -> list[float]:
+        gx, gy = p[0] + 10.0, p[1] + 10.0
+        out = [ox + c * gx - s * gy, oy + s * gx + c * gy]
+        return out + ([math.remainder(float(p[2]) + yaw, 2 * math.pi)] if len(p) > 2 else [])
+
+    def run(yaml_text: str, to: Callable[[Sequence[float]], list[float]]) -> dict[str, Any]:
+        sx, sy = to(START)
+        m = new_mission(
+            {
+                "map": import_map_server(yaml_text, SANDBOX_PGM).map,
+                "robot": {"radius": RADIUS, "clearance": CLEARANCE},
+                "cable": {"base": to((-1.6, -1.6)), "length": 12.0},
+                "start": {"x": sx, "y": sy, "theta": to((0.0, 0.0, 0.0))[2]},
+            }
+        )
+        plans = []
+        for i, goal in enumerate((PILLAR_GOALS[0], PILLAR_GOALS[3], PILLAR_GOALS[1])):
+            gx, gy = to(goal)
+            m, plan, leg = request_leg(m, {"x": gx, "y": gy})
+            assert leg is not None, (to, goal)
+            plans.append(plan.to_dict())
+            guide = plans[-1]["guide"]
+            if i == 0:
+                m = report_progress(m, poses_along(guide))
+        # the third leg driven along its guide, with the cable measured at its end
+        cable = [*m.to_dict(m.map.frame)["states"][-1]["cable"]["nodes"], guide[-1]]
+        m = report_progress(m, poses_along(guide), measured_cable=cable)
+        # what the mission stores it gives back, bit for bit
+        stored = json.loads(json.dumps(m.to_dict()))
+        assert mission_from_dict(stored).to_dict() == m.to_dict()
+        return {"plans": plans, "doc": m.to_dict(m.map.frame), "history": m.history()}
+
+    plain = run(SANDBOX_YAML, plain_frame)
+    turned = run(turned_yaml, turned_frame)
+
+    def close(a: Any, b: Any) -> bool:
+        return bool(np.allclose(np.asarray(a, float), np.asarray(b, float), atol=1e-6))
+
+    for a, b in zip(plain["plans"], turned["plans"], strict=True):
+        assert b["h_signature"] == a["h_signature"]
+        assert b["cable"]["h_signature"] == a["cable"]["h_signature"]
+        assert b["cable"]["remaining_length"] == pytest.approx(a["cable"]["remaining_length"])
+        assert close(
+            [b["goal"]["x"], b["goal"]["y"]], turned_frame([a["goal"]["x"], a["goal"]["y"]])
+        )
+        assert close(b["guide"], [turned_frame(p) for p in a["guide"]])
+        assert close(b["reference_path"], [turned_frame(p) for p in a["reference_path"]])
+    states_a, states_b = plain["doc"]["states"], turned["doc"]["states"]
+    assert len(states_a) == len(states_b) == 4
+    assert [s["cable"]["shape"] for s in states_b] == [
+        "initial",
+        "simulated",
+        "simulated",
+        "measured",
+    ]
+    for a, b in zip(states_a, states_b, strict=True):
+        ca, cb = a["cable"], b["cable"]
+        assert cb["h_signature"] == ca["h_signature"]
+        assert cb["taut_length"] == pytest.approx(ca["taut_length"], abs=1e-6)
+        assert cb["remaining_length"] == pytest.approx(ca["remaining_length"], abs=1e-6)
+        assert close(b["pose"][:2], turned_frame(a["pose"])[:2])
+        assert math.remainder(b["pose"][2] - turned_frame(a["pose"])[2], 2 * math.pi) == (
+            pytest.approx(0.0, abs=1e-6)
+        )
+        assert close(cb["base"], turned_frame(ca["base"]))
+        assert close(cb["nodes"], [turned_frame(p) for p in ca["nodes"]])
+    assert len(states_b[-1]["cable"]["h_signature"]) > 0  # the cable winds round pillars
+    for a, b in zip(plain["doc"]["legs"], turned["doc"]["legs"], strict=True):
+        assert close(b["guide"], [turned_frame(p) for p in a["guide"]])
+        for ra, rb in zip(a["reports"], b["reports"], strict=True):
+            assert close([p[:2] for p in rb["track"]], [turned_frame(p)[:2] for p in ra["track"]])
+    for a, b in zip(plain["history"], turned["history"], strict=True):
+        assert close(b["pose"][:2], turned_frame(a["pose"])[:2])
+
+
+def test_a_blocked_goal_is_named_where_the_caller_put_it(sandbox_map: Path) -> None:
+    doc = json.loads(sandbox_map.read_text())
+    # (0, 0) of the map frame is the centre pillar; the grid frame's (0, 0) is 10 m off
+    with pytest.raises(InvalidProblem) as err:
+        problem_from_dict({**_problem((0.0, 0.0)), "map": doc["map"]})
+    assert err.value.field == "goal"
+    assert "goal at (0, 0) is inside obstacle" in err.value.message

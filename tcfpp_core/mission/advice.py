@@ -47,7 +47,7 @@ from tcfpp_core.homotopy.reference import HomotopyParams, compute_reference_path
 from tcfpp_core.homotopy.signature import concat, concat_words, h_signature, invert, segment_words
 from tcfpp_core.homotopy.visibility import visibility_graph
 from tcfpp_core.mission.state import CableState, first_crossing, state_problem
-from tcfpp_core.problem import Pose, Robot, WorldMap
+from tcfpp_core.problem import Frame, Pose, Robot, WorldMap
 
 __all__ = ["ADVICE_KINDS", "MAX_CHECKS", "Advice", "advise"]
 
@@ -105,26 +105,30 @@ class Advice:
     distance_to_goal: float | None = None
     checks: int = 0
 
-    def to_dict(self) -> dict[str, Any]:
-        """The advice as JSON."""
+    def to_dict(self, frame: Frame | None = None) -> dict[str, Any]:
+        """The advice as JSON, its points in ``frame``'s map frame (``None``: grid frame)."""
+        fr = frame or Frame()
 
         def hs(h: HSignature | None) -> list[int] | None:
             return None if h is None else list(h)
+
+        def pt(p: Point | None) -> list[float] | None:
+            return None if p is None else list(fr.to_map(p))
 
         return {
             "kind": self.kind,
             "message": self.message,
             "cable_length": self.cable_length,
             "min_required_length": self.min_required_length,
-            "via_point": None if self.via_point is None else list(self.via_point),
+            "via_point": pt(self.via_point),
             "h_signature": hs(self.h_signature),
             "unwound": list(self.unwound),
             "via_cable_h_signature": hs(self.via_cable_h_signature),
             "via_required_length": self.via_required_length,
-            "via_path": [list(p) for p in self.via_path],
+            "via_path": [list(fr.to_map(p)) for p in self.via_path],
             "then_h_signature": hs(self.then_h_signature),
             "then_required_length": self.then_required_length,
-            "point": None if self.point is None else list(self.point),
+            "point": pt(self.point),
             "distance_to_goal": self.distance_to_goal,
             "checks": self.checks,
         }
@@ -243,11 +247,12 @@ def _via_point(
             if not then.feasible:
                 continue
             letters = w[len(w) - k :]
+            vx, vy = wmap.frame.to_map(via)  # the message speaks in the map frame
             return Advice(
                 kind="via_point",
                 message=(
                     f"The cable (class {list(w)}) is wound too far to reach the goal: first "
-                    f"drive back to ({via[0]:.2f}, {via[1]:.2f}) in class {list(h1)}, which "
+                    f"drive back to ({vx:.2f}, {vy:.2f}) in class {list(h1)}, which "
                     f"undoes {list(letters)} and leaves the cable {list(g1)} "
                     f"({req1:.2f} m taut); from there the goal needs "
                     f"{then.required_cable_length:.2f} m of the {state.length:g} m."
@@ -298,6 +303,7 @@ def _nearest_reachable(
             continue
         if result.feasible:
             dist = math.dist(spot, goal.xy)
+            sx, sy = wmap.frame.to_map(spot)  # the message speaks in the map frame
             if min_required >= state.length:
                 why = (
                     f"The goal needs at least {min_required:.2f} m of cable whatever the "
@@ -313,7 +319,7 @@ def _nearest_reachable(
                 kind="nearest_reachable",
                 message=(
                     f"{why}; the nearest reachable point on the cable's way to it is "
-                    f"({spot[0]:.2f}, {spot[1]:.2f}), {dist:.2f} m from the goal (its cable "
+                    f"({sx:.2f}, {sy:.2f}), {dist:.2f} m from the goal (its cable "
                     f"needs {result.required_cable_length:.2f} m)."
                 ),
                 cable_length=state.length,

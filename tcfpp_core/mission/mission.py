@@ -22,6 +22,16 @@ file) share these semantics exactly.
 
 Every state is kept: ``states[0]`` is the initial one, and each report (or assumed drive)
 appends one, so the cable's class and length can be read over time.
+
+**Frames.** Everything a mission takes and shows is in the map's frame (``map.frame``, a
+map_server YAML's ``origin``), as for a reference path: the creation body, each leg's
+goal, the reported poses and measured cable, the plans and their advice, and
+``Mission.to_dict(mission.map.frame)`` and :meth:`Mission.history`. Inside, the mission
+works in the grid frame of the map's geometry, and its stored form
+(``Mission.to_dict()``, read back by :func:`mission_from_dict`) keeps the states and legs
+in the grid frame, so that storing and reading a mission gives it back bit for bit (a
+rotation there and back is exact only up to rounding). On a map without ``frame`` the two
+frames coincide.
 """
 
 from __future__ import annotations
@@ -41,9 +51,11 @@ from tcfpp_core.mission.state import (
     advance,
     cable_state_from_dict,
     initial_state,
+    parse_points,
+    parse_track,
     state_problem,
 )
-from tcfpp_core.problem import Pose, Problem, Robot, WorldMap, problem_from_dict
+from tcfpp_core.problem import Frame, Pose, Problem, Robot, WorldMap, problem_from_dict
 from tcfpp_core.sim.evaluate import evaluate_path
 
 __all__ = [
@@ -78,7 +90,7 @@ class Report:
     Attributes:
         source: ``"reported"`` (poses sent by the robot or the operator) or
             ``"assumed"`` (the planned leg's simulated tracking, see the module docstring).
-        track: the driven poses ``(x, y, θ)`` [m, rad].
+        track: the driven poses ``(x, y, θ)`` [m, rad], grid frame.
         measured: a measured cable came with it.
         state: index in :attr:`Mission.states` of the state after it.
         termination: for ``"assumed"``, how the simulated tracking ended (``"goal"``,
@@ -91,11 +103,11 @@ class Report:
     state: int
     termination: str | None = None
 
-    def to_dict(self) -> dict[str, Any]:
-        """The report as JSON."""
+    def to_dict(self, frame: Frame | None = None) -> dict[str, Any]:
+        """The report as JSON, its track in ``frame``'s map frame (``None``: grid frame)."""
         return {
             "source": self.source,
-            "track": [list(p) for p in self.track],
+            "track": [list(_to_map(p, frame)) for p in self.track],
             "measured": self.measured,
             "state": self.state,
             "termination": self.termination,
@@ -108,10 +120,10 @@ class Leg:
 
     Attributes:
         index: its position in :attr:`Mission.legs`.
-        goal: its goal, or ``None`` for a move reported without a planned leg.
-        plan: the plan's JSON (:meth:`~tcfpp_core.mission.plan.LegPlan.to_dict`), or
-            ``None``.
-        guide: the path the default drive tracks [m] (``()`` without a plan).
+        goal: its goal (grid frame), or ``None`` for a move reported without a planned leg.
+        plan: the plan's JSON (:meth:`~tcfpp_core.mission.plan.LegPlan.to_dict`, map
+            frame), or ``None``.
+        guide: the path the default drive tracks [m] (grid frame; ``()`` without a plan).
         status: one of :data:`LEG_STATUSES`.
         reports: its progress reports, in order.
         start_state: index of the state it starts from.
@@ -125,18 +137,20 @@ class Leg:
     reports: tuple[Report, ...]
     start_state: int
 
-    def to_dict(self) -> dict[str, Any]:
-        """The leg as JSON."""
+    def to_dict(self, frame: Frame | None = None) -> dict[str, Any]:
+        """The leg as JSON, its points in ``frame``'s map frame (``None``: grid frame)."""
+        fr = frame or Frame()
+        goal = None if self.goal is None else fr.to_map(self.goal.xy)
         return {
             "index": self.index,
-            "goal": None if self.goal is None else {"x": self.goal.x, "y": self.goal.y},
+            "goal": None if goal is None else {"x": goal[0], "y": goal[1]},
             "status": self.status,
             "start_state": self.start_state,
             "end_state": self.reports[-1].state if self.reports else None,
             "driven_by": self.reports[-1].source if self.reports else None,
             "plan": None if self.plan is None else dict(self.plan),
-            "guide": [list(p) for p in self.guide],
-            "reports": [r.to_dict() for r in self.reports],
+            "guide": [list(fr.to_map(p)) for p in self.guide],
+            "reports": [r.to_dict(fr) for r in self.reports],
         }
 
 
@@ -145,8 +159,8 @@ class Mission:
     """A mission (see the module docstring).
 
     Attributes:
-        problem: the creation problem's JSON (map, robot, start, cable).
-        map: the map.
+        problem: the creation problem's JSON (map, robot, start, cable; map frame).
+        map: the map (its geometry in the grid frame, ``map.frame`` places it).
         robot: the robot.
         planner: Algorithm 2's method and budgets for every leg.
         states: every state, the initial one first.
@@ -172,19 +186,23 @@ class Mission:
             return self.legs[-1]
         return None
 
-    def to_dict(self) -> dict[str, Any]:
-        """The mission as JSON (:func:`mission_from_dict` gives it back)."""
+    def to_dict(self, frame: Frame | None = None) -> dict[str, Any]:
+        """The mission as JSON: its stored form with ``frame=None`` (states and legs in the
+        grid frame; :func:`mission_from_dict` gives it back), or with their points in
+        ``frame``'s map frame (``self.map.frame``: as the mission is shown). The plans
+        are kept as they were answered, in the map frame."""
+        fr = frame
         return {
             "format": MISSION_FORMAT,
             "problem": dict(self.problem),
             "planner": _planner_dict(self.planner),
-            "states": [s.to_dict() for s in self.states],
-            "legs": [leg.to_dict() for leg in self.legs],
+            "states": [s.to_dict(fr) for s in self.states],
+            "legs": [leg.to_dict(fr) for leg in self.legs],
         }
 
     def history(self) -> list[dict[str, Any]]:
-        """The cable over time: one row per state (pose, class, taut, deployed and
-        remaining length, and the leg that led to it)."""
+        """The cable over time: one row per state (pose in the map frame, class, taut,
+        deployed and remaining length, and the leg that led to it)."""
         after: dict[int, int] = {}
         for leg in self.legs:
             for r in leg.reports:
@@ -195,7 +213,7 @@ class Mission:
                 {
                     "state": i,
                     "leg": after.get(i),
-                    "pose": [s.pose.x, s.pose.y, s.pose.theta],
+                    "pose": list(_to_map((s.pose.x, s.pose.y, s.pose.theta), self.map.frame)),
                     "h_signature": list(s.h_signature),
                     "taut_length": s.taut_length,
                     "deployed_length": s.deployed_length,
@@ -302,16 +320,20 @@ def _leg_from_dict(d: Mapping[str, Any]) -> Leg:
     )
 
 
-def _parse_goal(goal: object) -> Pose:
+def _parse_goal(goal: object, frame: Frame) -> Pose:
+    """The goal ``{x, y}`` of the map frame (or a :class:`Pose` of it), in the grid frame."""
     if isinstance(goal, Pose):
-        return goal
-    if not isinstance(goal, Mapping):
+        x, y = goal.x, goal.y
+    elif isinstance(goal, Mapping):
+        for k in ("x", "y"):
+            v = goal.get(k)
+            if isinstance(v, bool) or not isinstance(v, int | float):
+                raise InvalidProblem("must be a number", f"goal.{k}")
+        x, y = float(goal["x"]), float(goal["y"])
+    else:
         raise InvalidProblem("must be an object {x, y}", "goal")
-    for k in ("x", "y"):
-        v = goal.get(k)
-        if isinstance(v, bool) or not isinstance(v, int | float):
-            raise InvalidProblem("must be a number", f"goal.{k}")
-    return Pose(float(goal["x"]), float(goal["y"]))
+    gx, gy = frame.to_grid((x, y))
+    return Pose(gx, gy)
 
 
 def drive_planned(mission: Mission) -> Mission:
@@ -358,7 +380,7 @@ def request_leg(
         InvalidOption: a bad class (``h_signature[i]``).
         NoPath: the goal is not connected to the robot, or no path of the class.
     """
-    target = _parse_goal(goal)
+    target = _parse_goal(goal, mission.map.frame)
     mission = drive_planned(mission)
     plan = plan_leg(
         mission.state,
@@ -394,8 +416,10 @@ def report_progress(
 
     Args:
         mission: the mission.
-        poses: the driven poses ``[x, y, θ]`` [m, rad], starting at the robot.
-        measured_cable: the cable measured at the end of the poses (base first) [m].
+        poses: the driven poses ``[x, y, θ]`` [m, rad] in the map frame, starting at the
+            robot.
+        measured_cable: the cable measured at the end of the poses (base first) [m], map
+            frame.
         done: the report ends its leg.
         planned: instead of poses, the robot drove the open leg's plan
             (:func:`drive_planned`).
@@ -412,16 +436,21 @@ def report_progress(
         return drive_planned(mission)
     if poses is None:
         raise InvalidOption("give the driven poses, or planned=true", "poses")
+    fr = mission.map.frame
+    track = parse_track(poses, mission.map, frame=fr)
+    cable = (
+        None if measured_cable is None else parse_points(measured_cable, "measured_cable", frame=fr)
+    )
     after = advance(
         mission.state,
-        poses,
+        track,
         mission.map,
         mission.robot,
-        measured_cable=measured_cable,
+        measured_cable=cable,
         max_expansions=mission.planner.max_expansions,
     )
     index = len(mission.states)
-    report = Report("reported", tuple(_pose(p) for p in poses), measured_cable is not None, index)
+    report = Report("reported", tuple(track), cable is not None, index)
     states = (*mission.states, after)
     status = "driven" if done else "driving"
     leg = mission.open_leg
@@ -432,7 +461,9 @@ def report_progress(
     return _replace_leg(dataclasses.replace(mission, states=states), leg)
 
 
-def _pose(p: PoseTuple | Pose) -> PoseTuple:
-    if isinstance(p, Pose):
-        return (p.x, p.y, p.theta)
-    return (float(p[0]), float(p[1]), float(p[2]))
+def _to_map(p: PoseTuple, frame: Frame | None) -> PoseTuple:
+    """A grid-frame pose in ``frame``'s map frame (``None``: unchanged)."""
+    if frame is None or frame.is_identity:
+        return p
+    x, y = frame.to_map((p[0], p[1]))
+    return (x, y, frame.heading_to_map(p[2]))

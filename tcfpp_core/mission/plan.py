@@ -54,7 +54,7 @@ LEG_GUIDE = replace(DEFAULT_GUIDE, max_states=GUIDE_MAX_STATES)
 class LegPlan:
     """The plan of one leg.
 
-    Attributes:
+    Attributes (points in the grid frame; :meth:`to_dict` gives them in the map frame):
         goal: the leg's goal.
         reference: Algorithm 2's answer (for a requested class: that class as the one
             candidate).
@@ -86,15 +86,17 @@ class LegPlan:
         remaining length and the advice."""
         ref = self.reference.to_dict()
         ref["cable"]["remaining_length"] = self.remaining_length
+        fr = self.reference.frame
+        gx, gy = fr.to_map(self.goal.xy)
         return {
-            "goal": {"x": self.goal.x, "y": self.goal.y},
+            "goal": {"x": gx, "y": gy},
             "feasible": self.feasible,
             "requested_h_signature": (
                 None if self.requested_h_signature is None else list(self.requested_h_signature)
             ),
             **{k: v for k, v in ref.items() if k != "feasible"},
-            "guide": None if self.guide is None else [list(p) for p in self.guide],
-            "advice": None if self.advice is None else self.advice.to_dict(),
+            "guide": None if self.guide is None else [list(fr.to_map(p)) for p in self.guide],
+            "advice": None if self.advice is None else self.advice.to_dict(fr),
         }
 
 

@@ -49,6 +49,7 @@ from tcfpp_core.homotopy.signature import concat, h_signature
 from tcfpp_core.mission.settle import settle_cable
 from tcfpp_core.problem import (
     Cable,
+    Frame,
     Pose,
     Problem,
     Robot,
@@ -69,6 +70,7 @@ __all__ = [
     "cable_state_from_dict",
     "first_crossing",
     "initial_state",
+    "parse_points",
     "parse_track",
     "state_problem",
 ]
@@ -87,7 +89,8 @@ _MAX_TRACK = 100_000
 
 @dataclass(frozen=True)
 class CableState:
-    """The robot and its cable between two legs.
+    """The robot and its cable between two legs, in the grid frame (:meth:`to_dict` gives
+    it in the map's frame).
 
     Attributes:
         pose: the robot's pose [m, rad].
@@ -122,14 +125,18 @@ class CableState:
         """Length of ``nodes`` [m]."""
         return path_length(self.nodes)
 
-    def to_dict(self) -> dict[str, Any]:
-        """The state as JSON (unrounded floats: ``cable_state_from_dict`` gives it back)."""
+    def to_dict(self, frame: Frame | None = None) -> dict[str, Any]:
+        """The state as JSON, its points and heading in ``frame``'s map frame (``None``:
+        the grid frame, the stored form, unrounded: ``cable_state_from_dict`` gives it
+        back)."""
+        fr = frame or Frame()
+        x, y = fr.to_map(self.pose.xy)
         return {
-            "pose": [self.pose.x, self.pose.y, self.pose.theta],
+            "pose": [x, y, fr.heading_to_map(self.pose.theta)],
             "cable": {
-                "base": list(self.base),
+                "base": list(fr.to_map(self.base)),
                 "length": self.length,
-                "nodes": [list(p) for p in self.nodes],
+                "nodes": [list(fr.to_map(p)) for p in self.nodes],
                 "h_signature": list(self.h_signature),
                 "taut_length": self.taut_length,
                 "taut_exact": self.taut_exact,
@@ -141,7 +148,8 @@ class CableState:
 
 
 def cable_state_from_dict(data: Mapping[str, Any]) -> CableState:
-    """Inverse of :meth:`CableState.to_dict` (for stored states; no validation)."""
+    """Inverse of :meth:`CableState.to_dict` in the grid frame (for stored states; no
+    validation)."""
     c = data["cable"]
     x, y, th = (float(v) for v in data["pose"])
     return CableState(
@@ -222,8 +230,11 @@ def _number(v: object, where: str) -> float:
     return f
 
 
-def parse_track(track: object, wmap: WorldMap, field: str = "poses") -> list[PoseTuple]:
-    """A driven track given as input: ``[[x, y, θ], ...]`` or :class:`Pose` objects.
+def parse_track(
+    track: object, wmap: WorldMap, field: str = "poses", *, frame: Frame | None = None
+) -> list[PoseTuple]:
+    """A driven track given as input: ``[[x, y, θ], ...]`` or :class:`Pose` objects, in
+    the grid frame; with ``frame``, given in its map frame and returned in the grid frame.
 
     Raises:
         InvalidPath: not a list of poses, a pose that is not three finite numbers
@@ -245,9 +256,33 @@ def parse_track(track: object, wmap: WorldMap, field: str = "poses") -> list[Pos
         else:
             vals = [_number(c, where) for c in p]
         x, y, th = (float(v) for v in vals)
-        if not (0.0 <= x <= wmap.width and 0.0 <= y <= wmap.height):
+        if frame is not None:
+            (gx, gy), gth = frame.to_grid((x, y)), frame.heading_to_grid(th)
+        else:
+            gx, gy, gth = x, y, th
+        if not (0.0 <= gx <= wmap.width and 0.0 <= gy <= wmap.height):
             raise InvalidPath(f"({x:g}, {y:g}) lies outside the map", where)
-        out.append((x, y, th))
+        out.append((gx, gy, gth))
+    return out
+
+
+def parse_points(
+    points: object, field: str, *, frame: Frame | None = None
+) -> list[tuple[float, float]]:
+    """Points given as input, ``[[x, y], ...]`` (a measured cable), in the grid frame;
+    with ``frame``, given in its map frame and returned in the grid frame.
+
+    Raises:
+        InvalidPath: not a list of pairs of finite numbers (``field``, ``field[i]``).
+    """
+    if isinstance(points, str | bytes) or not isinstance(points, Sequence):
+        raise InvalidPath("must be a list of [x, y] points", field)
+    out = []
+    for i, q in enumerate(points):
+        if isinstance(q, str | bytes) or not isinstance(q, Sequence) or len(q) != 2:
+            raise InvalidPath("must be a pair [x, y] of numbers", f"{field}[{i}]")
+        x, y = (float(_number(c, f"{field}[{i}]")) for c in q)
+        out.append(frame.to_grid((x, y)) if frame is not None else (x, y))
     return out
 
 
@@ -407,14 +442,15 @@ def advance(
 
     Args:
         state: the state before the leg.
-        driven_track: the robot's poses ``(x, y, θ)`` [m, rad] in order; the first within
+        driven_track: the robot's poses ``(x, y, θ)`` [m, rad], grid frame, in order
+            (:func:`parse_track` takes them from the map frame); the first within
             the robot's radius of ``state.pose`` (the track is taken to start at
             ``state.pose``); consecutive centres joined by straight segments that enter no
             obstacle.
         problem_map: the map.
         robot: the robot (its radius).
         measured_cable: the cable as measured at the end of the track, base first, robot
-            last [m]; ``None``: the simulator's cable.
+            last [m], grid frame; ``None``: the simulator's cable.
         sim: simulation parameters (link length, attachment offset, step sizes).
         max_expansions: search budget of the taut cable.
 
@@ -429,9 +465,10 @@ def advance(
     here: PoseTuple = (p0.x, p0.y, wrap_angle(p0.theta))
     gap = math.dist(poses[0][:2], here[:2])
     if gap > robot.radius + 1e-9:
+        mx, my = problem_map.frame.to_map(p0.xy)
         raise InvalidPath(
             f"the track must start at the robot, within {robot.radius:g} m of "
-            f"({p0.x:g}, {p0.y:g}); it starts {gap:.3g} m away",
+            f"({mx:g}, {my:g}); it starts {gap:.3g} m away",
             "poses[0]",
         )
     if poses[0] == here:
@@ -452,14 +489,8 @@ def advance(
     end = Pose(*poses[-1]) if poses else p0
     last = len(driven_track) - 1
     if measured_cable is not None:
-        if isinstance(measured_cable, str | bytes) or not isinstance(measured_cable, Sequence):
-            raise InvalidPath("must be a list of [x, y] points", "measured_cable")
-        for i, q in enumerate(measured_cable):
-            if isinstance(q, str | bytes) or not isinstance(q, Sequence) or len(q) != 2:
-                raise InvalidPath("must be a pair [x, y] of numbers", f"measured_cable[{i}]")
-            for c in q:
-                _number(c, f"measured_cable[{i}]")
-        nodes = _checked(state, end, problem_map, robot, measured_cable, last=last, measured=True)
+        measured = parse_points(measured_cable, "measured_cable")
+        nodes = _checked(state, end, problem_map, robot, measured, last=last, measured=True)
         got = h_signature(_closed(nodes, end.xy), problem_map.anchors)
         if got != h:
             raise InvalidPath(
@@ -555,7 +586,8 @@ def _checked(
     draft = problem_to_dict(
         Problem(map=wmap, start=end, goal=end, cable=Cable(state.base, state.length), robot=robot)
     )
-    draft["cable"]["nodes"] = [[float(v) for v in p] for p in cable] if measured else cable
+    # The draft is in the map frame, as a problem's JSON is; the cable is in the grid frame.
+    draft["cable"]["nodes"] = [list(wmap.frame.to_map((float(p[0]), float(p[1])))) for p in cable]
     try:
         problem = problem_from_dict(draft)
     except InvalidProblem as exc:

@@ -129,7 +129,36 @@ def test_post_a_map_then_plan_evaluate_and_list_by_map_id(tmp_path: Path) -> Non
             }
             r = c.post("/v1/missions", json=mission)
             assert r.status_code == 201, r.text
-            assert r.json()["problem"]["map"]["obstacles"] == stored["map"]["obstacles"]
+            created = r.json()
+            assert created["problem"]["map"]["obstacles"] == stored["map"]["obstacles"]
+            assert created["state"]["pose"][:2] == pytest.approx([-1.6, -0.55])
+            assert created["state"]["cable"]["base"] == pytest.approx([-1.6, -1.6])
+            # its legs and reports speak the map's frame, as every answer does (the grid
+            # frame lies 10 m off it)
+            mid = created["id"]
+            leg = c.post(f"/v1/missions/{mid}/legs", json={"goal": {"x": 0.55, "y": 0.55}})
+            assert leg.status_code == 201, leg.text
+            plan = leg.json()
+            assert plan["goal"] == pytest.approx({"x": 0.55, "y": 0.55})
+            assert plan["guide"][0] == pytest.approx([-1.6, -0.55], abs=1e-6)
+            assert plan["guide"][-1] == pytest.approx([0.55, 0.55], abs=1e-6)
+            assert _clearance(plan["guide"]) >= 0.15 - 0.01
+            poses = [[x, y, 0.0] for x, y in plan["guide"]]
+            done = c.post(f"/v1/missions/{mid}/progress", json={"poses": poses})
+            assert done.status_code == 200, done.text
+            state = done.json()["state"]
+            assert state["pose"] == pytest.approx([0.55, 0.55, 0.0], abs=1e-6)
+            assert state["cable"]["nodes"][0] == pytest.approx([-1.6, -1.6])
+            assert math.dist(state["cable"]["nodes"][-1], [0.55, 0.55]) <= 0.15 + 1e-6
+            assert done.json()["legs"][0]["reports"][0]["track"][-1] == pytest.approx(poses[-1])
+            assert done.json()["history"][-1]["pose"] == pytest.approx(state["pose"])
+            # a reported pose off the map is named in the map frame
+            off = c.post(
+                f"/v1/missions/{mid}/progress",
+                json={"poses": [[0.55, 0.55, 0.0], [30.0, 0.55, 0.0]]},
+            )
+            _check_problem(off, 422, "poses[1]")
+            assert "(30, 0.55)" in off.json()["errors"][0]["message"], off.text
 
             # bad input: one problem+json naming the field, nothing stored
             bad = c.post(
