@@ -477,6 +477,15 @@ class PolicyOut(_Out):
     links: dict[str, str] = Field(description="self, download, rollout, job (URL paths)")
 
 
+class PolicyList(_Out):
+    """A page of stored policies, newest first."""
+
+    items: list[PolicyOut] = Field(description="the policies of this page")
+    next_page_token: str | None = Field(
+        description="pass it as page_token for the next page; null on the last"
+    )
+
+
 class AdviceOut(_Out):
     """What to do when a leg is refused: a via-point that unwinds the cable, or the nearest
     reachable point."""

@@ -198,18 +198,20 @@ def cancel_job(ctx: ServiceContext, *, tenant: str, job_id: str) -> dict[str, An
 
 
 def encode_page_token(member: str) -> str:
-    """Opaque page token: the position of the last job returned."""
+    """Opaque page token: the position of the last item returned (a job's index member,
+    or a policy's ``<expiry>:<id>``)."""
     return base64.urlsafe_b64encode(member.encode("ascii")).decode("ascii").rstrip("=")
 
 
-def decode_page_token(token: str) -> str:
-    """Inverse of :func:`encode_page_token`; ``InvalidOption(field="page_token")`` if bad."""
+def decode_page_token(token: str, pattern: re.Pattern[str] = _MEMBER_RE) -> str:
+    """Inverse of :func:`encode_page_token`, the position checked against ``pattern`` (a
+    job's index member by default); ``InvalidOption(field="page_token")`` if bad."""
     try:
         pad = "=" * (-len(token) % 4)
         member = base64.urlsafe_b64decode(token + pad).decode("ascii")
     except (binascii.Error, UnicodeDecodeError, ValueError):
         member = ""
-    if not _MEMBER_RE.match(member):
+    if not pattern.match(member):
         raise InvalidOption("is not a page token returned by this API", "page_token")
     return member
 

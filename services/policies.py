@@ -1,4 +1,4 @@
-"""Policy use cases: describe, download and replay a stored policy.
+"""Policy use cases: list, describe, download and replay the stored policies.
 
 A policy is only ever loaded from our own store, after its sha256 is checked; the API
 never accepts a zip from outside (loading one would unpickle it).
@@ -6,12 +6,14 @@ never accepts a zip from outside (loading one would unpickle it).
 
 from __future__ import annotations
 
+import re
 import tempfile
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
 from services.context import ServiceContext
+from services.jobs import decode_page_token, encode_page_token
 from services.planning import dumps, parse_problem
 from services.policy_store import PolicyInfo
 from tcfpp_core.exceptions import InfeasibleGoal
@@ -20,6 +22,7 @@ __all__ = [
     "delete_policy",
     "download_policy",
     "get_policy",
+    "list_policies",
     "policy_view",
     "replay",
     "replay_json",
@@ -50,6 +53,26 @@ def policy_view(info: PolicyInfo) -> dict[str, Any]:
 def get_policy(ctx: ServiceContext, *, tenant: str, policy_id: str) -> dict[str, Any]:
     """One policy's description; ``NotFound`` for an unknown id or another tenant's."""
     return policy_view(ctx.policies.info(policy_id, tenant))
+
+
+_CURSOR_RE = re.compile(r"^\d+(\.\d+)?(e[+-]?\d+)?:pol_[0-9a-f]{32}$")
+"""A policy page position: ``<expiry>:<policy id>``."""
+
+
+def list_policies(
+    ctx: ServiceContext, *, tenant: str, limit: int, page_token: str | None
+) -> dict[str, Any]:
+    """The tenant's stored policies, newest first, ``limit`` per page (``next_page_token``
+    gives the next page; ``null`` on the last)."""
+    after = None
+    if page_token:
+        score, pid = decode_page_token(page_token, _CURSOR_RE).split(":", 1)
+        after = (float(score), pid)
+    infos, last = ctx.policies.page(tenant, limit=limit, after=after)
+    return {
+        "items": [policy_view(i) for i in infos],
+        "next_page_token": None if last is None else encode_page_token(f"{last[0]!r}:{last[1]}"),
+    }
 
 
 def delete_policy(ctx: ServiceContext, *, tenant: str, policy_id: str) -> None:

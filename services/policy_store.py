@@ -205,22 +205,10 @@ class PolicyStore:
         Raises:
             NotFound: no such policy, or another tenant's.
         """
-        fields = ["id", "tenant", "job_id", "sha256", "size_bytes", "created_at", "metadata"]
-        raw = self._r.hmget(self._k.policy(policy_id), fields)
-        if raw[0] is None:
+        info = _info(self._r.hmget(self._k.policy(policy_id), _INFO_FIELDS), tenant)
+        if info is None:
             raise NotFound(f"no policy {policy_id!r}", "id")
-        vals = [v.decode("utf-8") for v in raw]
-        if tenant is not None and vals[1] != tenant:
-            raise NotFound(f"no policy {policy_id!r}", "id")
-        return PolicyInfo(
-            id=vals[0],
-            tenant=vals[1],
-            job_id=vals[2],
-            sha256=vals[3],
-            size_bytes=int(vals[4]),
-            created_at=float(vals[5]),
-            metadata=json.loads(vals[6]),
-        )
+        return info
 
     def data(self, policy_id: str, tenant: str | None) -> tuple[PolicyInfo, bytes]:
         """The description and the zip bytes, checked against the stored sha256.
@@ -237,3 +225,67 @@ class PolicyStore:
         if hashlib.sha256(data).hexdigest() != info.sha256:
             raise RuntimeError(f"policy {policy_id} does not match its sha256")
         return info, data
+
+    def page(
+        self, tenant: str, *, limit: int, after: tuple[float, str] | None
+    ) -> tuple[list[PolicyInfo], tuple[float, str] | None]:
+        """The tenant's unexpired policies, newest first: by expiry time (the last write
+        plus the retention), ties by id, descending.
+
+        Args:
+            limit: policies per page.
+            after: ``(expiry, id)`` of the last policy of the previous page (from the page
+                token), or ``None`` for the first page.
+
+        Returns:
+            ``(infos, next_after)``; ``next_after`` is ``None`` on the last page.
+        """
+        key = self._k.tenant_policies(tenant)
+        top = repr(after[0]) if after else "+inf"
+        floor = f"({time.time():.6f}"  # expired entries are not listed (the quota prunes them)
+        out: list[PolicyInfo] = []
+        last: tuple[float, str] | None = None
+        batch, offset = max(limit * 2, 50), 0
+        while True:
+            rows = self._r.zrevrangebyscore(
+                key, top, floor, start=offset, num=batch, withscores=True
+            )
+            ids = [m.decode("ascii") for m, _ in rows]
+            pipe = self._r.pipeline(transaction=False)
+            for pid in ids:
+                pipe.hmget(self._k.policy(pid), _INFO_FIELDS)
+            for pid, (_, score), raw in zip(ids, rows, pipe.execute(), strict=True):
+                if after is not None and score == after[0] and pid >= after[1]:
+                    continue  # the previous page's share of a tie
+                info = _info(raw, tenant)
+                if info is None:  # deleted or expired since the index was read
+                    continue
+                if len(out) == limit:
+                    return out, last  # there is at least one more
+                out.append(info)
+                last = (float(score), pid)
+            if len(rows) < batch:
+                return out, None
+            offset += batch
+
+
+_INFO_FIELDS = ["id", "tenant", "job_id", "sha256", "size_bytes", "created_at", "metadata"]
+
+
+def _info(raw: list[Any], tenant: str | None) -> PolicyInfo | None:
+    """A policy's description from its ``HMGET`` of :data:`_INFO_FIELDS`; ``None`` when it
+    is gone or (``tenant`` given) another tenant's."""
+    if raw[0] is None:
+        return None
+    vals = [v.decode("utf-8") for v in raw]
+    if tenant is not None and vals[1] != tenant:
+        return None
+    return PolicyInfo(
+        id=vals[0],
+        tenant=vals[1],
+        job_id=vals[2],
+        sha256=vals[3],
+        size_bytes=int(vals[4]),
+        created_at=float(vals[5]),
+        metadata=json.loads(vals[6]),
+    )

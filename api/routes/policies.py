@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Body, Path, Request, Response
+from fastapi import APIRouter, Body, Path, Query, Request, Response
 from fastapi.concurrency import run_in_threadpool
 
 from api.compute import run_json
@@ -12,11 +12,32 @@ from api.deps import Ctx, Settings, Tenant, require_json
 from api.links import with_policy_links
 from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
 from api.responses import RolloutOut
-from api.schemas import PolicyOut, RolloutIn
+from api.schemas import PolicyList, PolicyOut, RolloutIn
 from services import limits, pictures, policies
 
 router = APIRouter(prefix="/v1/policies", tags=["policies"])
 PolicyId = Annotated[str, Path(description="the policy's id")]
+
+
+@router.get(
+    "",
+    response_model=PolicyList,
+    response_model_exclude_unset=True,
+    operation_id="list_policies",
+    summary="List policies",
+)
+def list_policies(
+    ctx: Ctx,
+    tenant: Tenant,
+    limit: Annotated[int, Query(ge=1, le=100, description="policies per page")] = 20,
+    page_token: Annotated[
+        str | None, Query(max_length=200, description="next_page_token of the previous page")
+    ] = None,
+) -> dict[str, Any]:
+    """The caller's stored policies, newest first; pass ``next_page_token`` back for the
+    next page. A policy is listed until it is deleted or expires."""
+    page = policies.list_policies(ctx, tenant=tenant, limit=limit, page_token=page_token)
+    return {**page, "items": [with_policy_links(v) for v in page["items"]]}
 
 
 @router.get(

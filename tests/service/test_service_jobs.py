@@ -72,6 +72,8 @@ def test_submit_progress_succeeded_and_policy_download(client: Any, worker: Any)
     pid = result["policy_id"]
     info = client.get(f"/v1/policies/{pid}").json()
     assert info["sha256"] == result["policy_sha256"]
+    listed = client.get("/v1/policies", params={"limit": 100}).json()["items"]
+    assert info in listed  # the worker's policy is listed, as it is described
     assert info["job_id"] == job["id"]
     dl = client.get(f"/v1/policies/{pid}/download")
     assert dl.status_code == 200
