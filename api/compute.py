@@ -11,8 +11,9 @@ from starlette.concurrency import run_in_threadpool
 from services import maps
 from services.compute import ComputePool, Lane, RateLimiter
 from services.context import ServiceContext
+from services.missions import Compute
 
-__all__ = ["resolve_map_id", "run_bytes", "run_json"]
+__all__ = ["planning_lanes", "resolve_map_id", "run_bytes", "run_json"]
 
 
 async def resolve_map_id(
@@ -47,3 +48,18 @@ async def run_json(
     """:func:`run_bytes` of a function that returns JSON bytes; a 200 answer."""
     body = await run_bytes(request, tenant, lane, fn, *args)
     return Response(body, media_type="application/json")
+
+
+def planning_lanes(request: Request, tenant: str) -> Compute:
+    """A use case's ``compute`` (:data:`services.missions.Compute`): ``fn(*args)`` in this
+    API process's light or heavy lane for ``tenant``, after one token of its rate limit,
+    and cancelled (its process killed) if the client disconnects meanwhile."""
+    limiter: RateLimiter = request.app.state.rate_limiter
+    limiter.take(tenant)
+    pool: ComputePool = request.app.state.compute
+
+    async def compute(light: bool, fn: Callable[..., Any], *args: Any) -> Any:
+        lane: Lane = "light" if light else "heavy"
+        return await pool.run(lane, fn, *args, tenant=tenant, disconnected=request.is_disconnected)
+
+    return compute

@@ -1,9 +1,19 @@
 """Mission use cases: create, plan a leg, report progress, read (JSON or a picture).
 
 The semantics are the core's (:mod:`tcfpp_core.mission.mission`: when a planned leg is
-taken as driven, what a report does); this module adds the tenant, the storage and the
-training jobs:
+taken as driven, what a report does); this module adds the tenant, the storage, the
+planning limits and the training jobs:
 
+* the CPU work of a change (the first state, a leg's Algorithm 2 and guide, a report's
+  cable simulation) runs through the caller's ``compute`` (:data:`Compute`): the API
+  passes its planning lanes, so a mission's planning runs in a worker process with the
+  same kill timeout as a reference path, never in the process that answers requests.
+  That work is a pure function of the stored JSON (:func:`_create_task`,
+  :func:`_leg_task`, :func:`_report_task`), so it can run in another process;
+* a new mission is held to the same planning limits as a reference path (vertices, cable
+  nodes, grid cells: :func:`services.limits.check_problem`), and every leg's search to
+  the same memory budget and deadline (``limits.max_search_bytes``, ``limits.deadline_s``;
+  :class:`~tcfpp_core.exceptions.TooComplex` past them);
 * every change is read–compute–write under the record's version
   (:class:`~services.mission_store.MissionStore`): a write that lost the race is computed
   again from the newer record, up to :data:`MAX_ATTEMPTS` times, then ``Conflict``;
@@ -11,26 +21,28 @@ training jobs:
   :func:`services.jobs.submit_job` once the leg is stored, and records the job (or why it
   could not be submitted) on the leg;
 * the map of a new mission comes from :func:`resolve_mission_map`, the one place a map
-  source is resolved (today: inline).
+  source is resolved (inline, or a stored map by ``map_id``).
 """
 
 from __future__ import annotations
 
+import asyncio
+import dataclasses
 import random
-import time
-from collections.abc import Callable
+from collections.abc import Awaitable, Callable
 from datetime import UTC, datetime
-from typing import Any, TypeVar
+from typing import Any
 
+from services import limits
 from services.context import ServiceContext
 from services.dispatch import Dispatcher
 from services.errors import Conflict, ServiceError
 from services.jobs import submit_job, validate_training
+from services.limits import PlanningLimits
 from services.mission_store import MissionRecord
 from services.planning import CPU_SLOT
 from tcfpp_core.exceptions import InvalidOption, InvalidProblem, TcfppError
 from tcfpp_core.mission import (
-    LegPlan,
     Mission,
     mission_from_dict,
     new_mission,
@@ -42,6 +54,7 @@ from tcfpp_core.problem import problem_to_dict
 
 __all__ = [
     "MAX_ATTEMPTS",
+    "Compute",
     "create_mission",
     "get_mission",
     "mission_png",
@@ -54,7 +67,10 @@ __all__ = [
 MAX_ATTEMPTS = 8
 """Writes of one request that may lose the compare-and-set before it gives up."""
 
-T = TypeVar("T")
+Compute = Callable[..., Awaitable[Any]]
+"""``await compute(light, fn, *args)``: ``fn(*args)`` run for the request, in the light
+lane if ``light`` else the heavy one (the API's :class:`~services.compute.ComputePool`);
+``fn`` is a module-level function of picklable arguments."""
 
 
 def resolve_mission_map(ctx: ServiceContext, tenant: str, body: dict[str, Any]) -> dict[str, Any]:
@@ -76,46 +92,139 @@ def _iso(t: float) -> str:
     return datetime.fromtimestamp(t, UTC).isoformat()
 
 
-def mission_view(rec: MissionRecord, mission: Mission | None = None) -> dict[str, Any]:
-    """The JSON form of a mission record (the API's ``Mission``; the API adds ``links``)."""
-    m = mission or mission_from_dict(rec.doc)
-    legs = []
-    for leg in m.legs:
-        view = leg.to_dict(m.map.frame)
-        view["training_job"] = rec.jobs.get(leg.index)
-        legs.append(view)
+def _parts(m: Mission) -> dict[str, Any]:
+    """The mission's own part of its view, in the map frame (what :func:`mission_view`
+    adds to the record's id, version, times and training jobs)."""
+    fr = m.map.frame
     open_leg = m.open_leg
+    return {
+        "problem": dict(m.problem),
+        "state": m.state.to_dict(fr),
+        "open_leg": None if open_leg is None else open_leg.index,
+        "legs": [leg.to_dict(fr) for leg in m.legs],
+        "history": m.history(),
+        "states": [s.to_dict(fr) for s in m.states],
+    }
+
+
+def mission_view(rec: MissionRecord, parts: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The JSON form of a mission record (the API's ``Mission``; the API adds ``links``).
+
+    Args:
+        rec: the record.
+        parts: its mission's :func:`_parts`, when already computed (else from ``rec``).
+    """
+    p = parts if parts is not None else _parts(mission_from_dict(rec.doc))
+    legs = [{**leg, "training_job": rec.jobs.get(leg["index"])} for leg in p["legs"]]
     return {
         "id": rec.id,
         "version": rec.version,
         "created_at": _iso(rec.created_at),
         "updated_at": _iso(rec.updated_at),
-        "problem": dict(m.problem),
+        "problem": p["problem"],
         "planner": rec.doc.get("planner"),
-        "state": m.state.to_dict(m.map.frame),
-        "open_leg": None if open_leg is None else open_leg.index,
+        "state": p["state"],
+        "open_leg": p["open_leg"],
         "legs": legs,
-        "history": m.history(),
-        "states": [s.to_dict(m.map.frame) for s in m.states],
+        "history": p["history"],
+        "states": p["states"],
     }
 
 
-def create_mission(ctx: ServiceContext, *, tenant: str, body: dict[str, Any]) -> dict[str, Any]:
+# -- the CPU work, a pure function of JSON (run in a planning lane's process) ---------------
+
+
+def _budgeted(m: Mission, budget: dict[str, Any]) -> Mission:
+    return dataclasses.replace(m, planner=dataclasses.replace(m.planner, **budget))
+
+
+def _create_task(data: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """A new mission: its stored JSON and its view's parts."""
+    m = new_mission(data)
+    return m.to_dict(), _parts(m)
+
+
+def _leg_task(
+    doc: dict[str, Any],
+    budget: dict[str, Any],
+    goal: Any,
+    h: Any,
+    want_problem: bool,
+) -> tuple[dict[str, Any] | None, tuple[dict[str, Any], int | None, dict[str, Any] | None]]:
+    """:func:`~tcfpp_core.mission.request_leg` on the stored mission, its searches held to
+    ``budget``. Returns the new stored JSON (``None``: unchanged), and the plan's JSON,
+    the new leg's index (``None``: refused) and, if ``want_problem``, the leg's problem
+    (for its training job)."""
+    before = mission_from_dict(doc)
+    budgeted = _budgeted(before, budget)
+    after, plan, leg = request_leg(budgeted, goal, h_signature=h)
+    problem = None
+    if leg is not None and want_problem:
+        assert leg.goal is not None
+        state = after.states[leg.start_state]
+        problem = problem_to_dict(state_problem(state, leg.goal, after.map, after.robot))
+    answer = (plan.to_dict(), None if leg is None else leg.index, problem)
+    if after is budgeted:  # refused, and no open leg was closed: nothing to write
+        return None, answer
+    # the budget is the service's, not the mission's: it is not stored
+    return dataclasses.replace(after, planner=before.planner).to_dict(), answer
+
+
+def _report_task(
+    doc: dict[str, Any], budget: dict[str, Any], body: dict[str, Any]
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """:func:`~tcfpp_core.mission.report_progress` on the stored mission: the new stored
+    JSON and its view's parts."""
+    before = mission_from_dict(doc)
+    after = report_progress(
+        _budgeted(before, budget),
+        body.get("poses"),
+        measured_cable=body.get("measured_cable"),
+        done=bool(body.get("done", True)),
+        planned=bool(body.get("planned", False)),
+    )
+    after = dataclasses.replace(after, planner=before.planner)
+    return after.to_dict(), _parts(after)
+
+
+def _budget(lim: PlanningLimits) -> dict[str, Any]:
+    return {"max_search_bytes": lim.max_search_bytes, "deadline_s": lim.deadline_s}
+
+
+def _light(problem: dict[str, Any], planner: Any, lim: PlanningLimits) -> bool:
+    """Whether a mission of creation body ``problem`` plans in the light lane."""
+    method = planner.get("method") if isinstance(planner, dict) else None
+    return limits.is_light(problem, lim, method=method or "default")
+
+
+# -- the use cases ---------------------------------------------------------------------------
+
+
+async def create_mission(
+    ctx: ServiceContext,
+    *,
+    tenant: str,
+    body: dict[str, Any],
+    planning_limits: PlanningLimits,
+    compute: Compute,
+) -> dict[str, Any]:
     """``POST /v1/missions``: validate, compute the first state, store.
 
     Raises:
         InvalidProblem, InvalidOption: naming the field.
+        LimitExceeded: the map or cable is past ``planning_limits`` (naming the field).
     """
-    data = resolve_mission_map(ctx, tenant, body)
+    data = await asyncio.to_thread(resolve_mission_map, ctx, tenant, body)
     obstacles = (data.get("map") or {}).get("obstacles") or []
     if isinstance(obstacles, list) and len(obstacles) > ctx.settings.max_obstacles:
         raise InvalidProblem(
             f"at most {ctx.settings.max_obstacles} obstacles are accepted", "map.obstacles"
         )
-    with CPU_SLOT:
-        mission = new_mission(data)
-    rec = ctx.missions.create(tenant=tenant, doc=mission.to_dict())
-    return mission_view(rec, mission)
+    limits.check_problem(data, planning_limits)
+    light = _light(data, data.get("planner"), planning_limits)
+    doc, parts = await compute(light, _create_task, data)
+    rec = await asyncio.to_thread(ctx.missions.create, tenant=tenant, doc=doc)
+    return mission_view(rec, parts)
 
 
 def get_mission(ctx: ServiceContext, *, tenant: str, mission_id: str) -> dict[str, Any]:
@@ -132,35 +241,40 @@ def mission_png(ctx: ServiceContext, *, tenant: str, mission_id: str, fmt: str =
         return render_mission_png(mission, fmt=fmt)
 
 
-def _update(
+async def _update(
     ctx: ServiceContext,
     tenant: str,
     mission_id: str,
-    op: Callable[[Mission], tuple[Mission, T]],
-) -> tuple[MissionRecord, Mission, T]:
-    """Apply ``op`` to the stored mission under compare-and-set (see the module doc)."""
+    planning_limits: PlanningLimits,
+    compute: Compute,
+    task: Callable[..., tuple[dict[str, Any] | None, Any]],
+    *args: Any,
+) -> tuple[MissionRecord, Any]:
+    """Run ``task(doc, budget, *args)`` on the stored mission under compare-and-set (see
+    the module doc); the record after the write (or as read, when nothing changed) and
+    the task's result."""
+    budget = _budget(planning_limits)
     for attempt in range(MAX_ATTEMPTS):
-        rec = ctx.missions.get(mission_id, tenant)
-        before = mission_from_dict(rec.doc)
-        with CPU_SLOT:
-            after, result = op(before)
-        if after is before:
-            return rec, after, result
-        version = ctx.missions.replace(
-            mission_id, tenant, expected_version=rec.version, doc=after.to_dict()
+        rec = await asyncio.to_thread(ctx.missions.get, mission_id, tenant)
+        light = _light(dict(rec.doc.get("problem") or {}), rec.doc.get("planner"), planning_limits)
+        doc, result = await compute(light, task, rec.doc, budget, *args)
+        if doc is None:
+            return rec, result
+        version = await asyncio.to_thread(
+            ctx.missions.replace, mission_id, tenant, expected_version=rec.version, doc=doc
         )
         if version is not None:
-            return ctx.missions.get(mission_id, tenant), after, result
+            return await asyncio.to_thread(ctx.missions.get, mission_id, tenant), result
         # Another write won; start again from it, after a short random pause so that
         # several losers do not collide again in step.
-        time.sleep(random.uniform(0.0, 0.02 * (attempt + 1)))
+        await asyncio.sleep(random.uniform(0.0, 0.02 * (attempt + 1)))
     raise Conflict(
         f"the mission changed {MAX_ATTEMPTS} times while this request was computed; retry",
         "id",
     )
 
 
-def plan_leg(
+async def plan_leg(
     ctx: ServiceContext,
     dispatcher: Dispatcher,
     *,
@@ -168,6 +282,8 @@ def plan_leg(
     mission_id: str,
     body: dict[str, Any],
     max_active: int,
+    planning_limits: PlanningLimits,
+    compute: Compute,
 ) -> tuple[dict[str, Any], bool]:
     """``POST /v1/missions/{id}/legs``: close the open leg, plan the goal, store the leg.
 
@@ -179,6 +295,7 @@ def plan_leg(
     Raises:
         InvalidProblem, InvalidOption, NoPath: naming the field (``goal``, ``h_signature``,
         ``train.<field>``).
+        TooComplex: the leg's search passed the memory budget or the deadline.
     """
     train = body.get("train")
     h = body.get("h_signature")
@@ -194,23 +311,35 @@ def plan_leg(
         except TcfppError as exc:
             field = (exc.field or "training").replace("training", "train", 1)
             raise type(exc)(exc.message, field) from None
-    goal = body.get("goal")
-
-    def op(m: Mission) -> tuple[Mission, tuple[LegPlan, int | None]]:
-        after, plan, leg = request_leg(m, goal, h_signature=h)
-        return after, (plan, None if leg is None else leg.index)
-
-    rec, mission, (plan, index) = _update(ctx, tenant, mission_id, op)
+    rec, (plan, index, problem) = await _update(
+        ctx,
+        tenant,
+        mission_id,
+        planning_limits,
+        compute,
+        _leg_task,
+        body.get("goal"),
+        h,
+        train is not None,
+    )
     answer: dict[str, Any] = {
         "mission_id": rec.id,
         "version": rec.version,
         "leg": index,
-        **plan.to_dict(),
+        **plan,
         "training_job": None,
     }
     if index is not None and train is not None:
-        answer["training_job"] = _submit_training(
-            ctx, dispatcher, tenant, rec.id, mission, index, dict(train), max_active
+        answer["training_job"] = await asyncio.to_thread(
+            _submit_training,
+            ctx,
+            dispatcher,
+            tenant,
+            rec.id,
+            index,
+            problem,
+            dict(train),
+            max_active,
         )
     return answer, index is not None
 
@@ -220,22 +349,19 @@ def _submit_training(
     dispatcher: Dispatcher,
     tenant: str,
     mission_id: str,
-    mission: Mission,
     index: int,
+    problem: dict[str, Any],
     train: dict[str, Any],
     max_active: int,
 ) -> dict[str, Any]:
     """Submit the leg's training job (idempotent per leg) and record it, or why it could not
     be submitted, on the leg."""
-    leg = mission.legs[index]
-    assert leg.goal is not None
-    problem = state_problem(mission.states[leg.start_state], leg.goal, mission.map, mission.robot)
     try:
         view, _ = submit_job(
             ctx,
             dispatcher,
             tenant=tenant,
-            body={"problem": problem_to_dict(problem), "training": train},
+            body={"problem": problem, "training": train},
             idempotency_key=f"mission:{mission_id}:leg:{index}",
             max_active=max_active,
         )
@@ -247,8 +373,14 @@ def _submit_training(
     return {**entry, "job": view}
 
 
-def report(
-    ctx: ServiceContext, *, tenant: str, mission_id: str, body: dict[str, Any]
+async def report(
+    ctx: ServiceContext,
+    *,
+    tenant: str,
+    mission_id: str,
+    body: dict[str, Any],
+    planning_limits: PlanningLimits,
+    compute: Compute,
 ) -> dict[str, Any]:
     """``POST /v1/missions/{id}/progress``: the driven poses (and a measured cable) advance
     the mission; returns the mission.
@@ -256,18 +388,7 @@ def report(
     Raises:
         InvalidPath, InvalidOption: naming the field (``poses[i]``, ``measured_cable[i]``).
     """
-
-    def op(m: Mission) -> tuple[Mission, None]:
-        return (
-            report_progress(
-                m,
-                body.get("poses"),
-                measured_cable=body.get("measured_cable"),
-                done=bool(body.get("done", True)),
-                planned=bool(body.get("planned", False)),
-            ),
-            None,
-        )
-
-    rec, mission, _ = _update(ctx, tenant, mission_id, op)
-    return mission_view(rec, mission)
+    rec, parts = await _update(
+        ctx, tenant, mission_id, planning_limits, compute, _report_task, body
+    )
+    return mission_view(rec, parts)

@@ -6,6 +6,7 @@ from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Depends, Path, Request, Response
 
+from api.compute import planning_lanes
 from api.deps import Ctx, Dispatch, Settings, Tenant, require_json
 from api.links import with_mission_links
 from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
@@ -26,15 +27,27 @@ MissionId = Annotated[str, Path(description="the mission's id")]
     operation_id="create_mission",
     summary="Start a mission",
 )
-def create_mission(
-    body: MissionIn, response: Response, ctx: Ctx, settings: Settings, tenant: Tenant
+async def create_mission(
+    body: MissionIn,
+    request: Request,
+    response: Response,
+    ctx: Ctx,
+    settings: Settings,
+    tenant: Tenant,
 ) -> dict[str, Any]:
     """201 and the mission: its first state (the cable's class and taut length at the start)."""
     if body.planner is not None and body.planner.method == "yen" and not settings.allow_yen:
         raise InvalidOption(
             "method=yen is disabled on this server (TCFPP_ALLOW_YEN)", "planner.method"
         )
-    view = with_mission_links(missions.create_mission(ctx, tenant=tenant, body=body.to_core()))
+    created = await missions.create_mission(
+        ctx,
+        tenant=tenant,
+        body=body.to_core(),
+        planning_limits=settings.planning_limits(),
+        compute=planning_lanes(request, tenant),
+    )
+    view = with_mission_links(created)
     response.headers["Location"] = view["links"]["self"]
     return view
 
@@ -76,9 +89,10 @@ def get_mission(
     operation_id="plan_mission_leg",
     summary="Plan the next leg",
 )
-def plan_leg(
+async def plan_leg(
     mission_id: MissionId,
     body: LegIn,
+    request: Request,
     response: Response,
     ctx: Ctx,
     dispatcher: Dispatch,
@@ -89,13 +103,15 @@ def plan_leg(
     required and remaining length. 201 when the leg is added; 200 with ``feasible: false``
     and the unwinding advice when refused. The open leg, if not reported, is taken as
     driven first."""
-    answer, created = missions.plan_leg(
+    answer, created = await missions.plan_leg(
         ctx,
         dispatcher,
         tenant=tenant,
         mission_id=mission_id,
         body=body.to_core(),
         max_active=settings.max_active_jobs_per_tenant,
+        planning_limits=settings.planning_limits(),
+        compute=planning_lanes(request, tenant),
     )
     response.status_code = 201 if created else 200
     job = answer.get("training_job")
@@ -112,11 +128,22 @@ def plan_leg(
     operation_id="report_mission_progress",
     summary="Report the robot's progress",
 )
-def report_progress(
-    mission_id: MissionId, body: ProgressIn, ctx: Ctx, tenant: Tenant
+async def report_progress(
+    mission_id: MissionId,
+    body: ProgressIn,
+    request: Request,
+    ctx: Ctx,
+    settings: Settings,
+    tenant: Tenant,
 ) -> dict[str, Any]:
     """The driven poses (optionally a measured cable) advance the cable state; or
     ``planned: true``: the robot drove the open leg's plan. Returns the mission."""
-    return with_mission_links(
-        missions.report(ctx, tenant=tenant, mission_id=mission_id, body=body.to_core())
+    view = await missions.report(
+        ctx,
+        tenant=tenant,
+        mission_id=mission_id,
+        body=body.to_core(),
+        planning_limits=settings.planning_limits(),
+        compute=planning_lanes(request, tenant),
     )
+    return with_mission_links(view)

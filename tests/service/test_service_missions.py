@@ -227,3 +227,40 @@ def test_a_leg_can_start_a_training_job(client: Any) -> None:
     got = client.get(f"/v1/missions/{mid}").json()
     assert got["legs"][0]["training_job"]["id"] == job["id"]
     client.delete(f"/v1/training-jobs/{job['id']}")
+
+
+def test_a_mission_past_the_planning_limits_is_refused_and_not_stored(make_client: Any) -> None:
+    client = make_client(max_total_vertices=20)  # dots-1's nine squares have 36 vertices
+    r = client.post("/v1/missions", json=mission_body())
+    assert r.status_code == 422, r.text
+    assert r.headers["content-type"].startswith("application/problem+json")
+    assert r.json()["type"] == "urn:tcfpp:problem:limit-exceeded"
+    err = r.json()["errors"][0]
+    assert (err["field"], err["limit"]) == ("map.obstacles", "max_total_vertices")
+    assert "location" not in r.headers
+
+
+def test_a_legs_planning_runs_in_a_planning_lane_within_the_services_budgets(
+    make_client: Any,
+) -> None:
+    client = make_client()
+    mid = _create(client, mission_body())["id"]
+    # The leg's work runs in a planning lane's process: past the kill timeout it is
+    # stopped, and past the search deadline the search stops itself. Either way the
+    # answer names the limit, and the stored mission is as it was.
+    for settings, limit in (
+        ({"task_timeout_s": 0.01}, "task_timeout_s"),
+        ({"plan_deadline_s": 1e-9}, "deadline_s"),
+    ):
+        r = make_client(**settings).post(
+            f"/v1/missions/{mid}/legs", json={"goal": _goal(THREE_GOALS[0])}
+        )
+        assert r.status_code == 422, (settings, r.text)
+        assert r.json()["type"] == "urn:tcfpp:problem:too-complex", r.text
+        assert r.json()["errors"][0]["limit"] == limit, r.text
+    stored = client.get(f"/v1/missions/{mid}").json()
+    assert stored["version"] == 1 and stored["legs"] == []
+    # the service's budget is not the mission's: it is not stored with it
+    assert stored["planner"]["deadline_s"] is None
+    # within the budgets, the same leg is planned
+    assert _leg(client, mid, THREE_GOALS[0])["leg"] == 0
