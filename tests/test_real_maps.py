@@ -22,10 +22,14 @@ from scipy import ndimage
 
 from tcfpp_core.exceptions import InvalidProblem
 from tcfpp_core.homotopy.reference import compute_reference_path
+from tcfpp_core.learning.pipeline import replay_policy, train_and_plan
+from tcfpp_core.learning.presets import preset_params
+from tcfpp_core.learning.train import read_policy_metadata
 from tcfpp_core.maps.mapio import import_map_server
 from tcfpp_core.maps.mapio.mapserver import read_pgm
 from tcfpp_core.mission import mission_from_dict, new_mission, report_progress, request_leg
 from tcfpp_core.problem import problem_from_dict
+from tcfpp_core.sim.paths import path_from_document
 from tests.mission_helpers import poses_along
 
 REPO = Path(__file__).resolve().parent.parent
@@ -378,3 +382,43 @@ def test_a_blocked_goal_is_named_where_the_caller_put_it(sandbox_map: Path) -> N
         problem_from_dict({**_problem((0.0, 0.0)), "map": doc["map"]})
     assert err.value.field == "goal"
     assert "goal at (0, 0) is inside obstacle" in err.value.message
+
+
+def test_a_trained_plan_on_a_turned_origin_is_answered_in_the_map_frame(tmp_path: Path) -> None:
+    """The fast preset (a small budget) on the sandbox with its origin moved and turned:
+    every path and pose of the answer, and of the policy's metadata and replay, is in the
+    map frame, as the problem was given and as the reference path is answered."""
+    yaw, ox, oy = 0.6, 3.0, -2.0
+    turned_yaml = SANDBOX_YAML.replace(
+        "origin: [-10.000000, -10.000000, 0.000000]", f"origin: [{ox}, {oy}, {yaw}]"
+    )
+    c, s = math.cos(yaw), math.sin(yaw)
+
+    def to_turned(p: Sequence[float]) -> list[float]:
+        gx, gy = p[0] + 10.0, p[1] + 10.0
+        return [ox + c * gx - s * gy, oy + s * gx + c * gy]
+
+    goal = to_turned(PILLAR_GOALS[0])
+    data = _problem((goal[0], goal[1]))
+    data["start"] = dict(zip("xy", to_turned(START), strict=True))
+    data["cable"] = {"base": to_turned((-1.6, -1.6)), "length": 12.0}
+    problem = problem_from_dict({**data, "map": import_map_server(turned_yaml, SANDBOX_PGM).map})
+    reference = compute_reference_path(problem).to_dict()["reference_path"]
+    out = tmp_path / "p.zip"
+    plan = train_and_plan(problem, preset_params("fast", {"total_timesteps": 1000}), out_path=out)
+    answer = plan.to_dict()
+    assert np.allclose(answer["reference_path"], reference, atol=1e-9)
+    for key in ("planned_path", "guide_path", "training_path"):
+        assert answer[key][0] == pytest.approx(to_turned(START), abs=0.05), key
+    for key in ("guide_path", "training_path"):  # the planned path may stop short
+        assert answer[key][-1] == pytest.approx(goal, abs=1e-6), key
+    # the answer is a path document: read back (map frame -> grid) it is the plan's path
+    _, back = path_from_document({"result": answer}, problem.map)
+    assert np.allclose(back, plan.planned_path, atol=1e-9)
+    fx, fy, _ = answer["metrics"]["final_pose"]
+    assert math.dist((fx, fy), answer["planned_path"][-1]) < 0.5
+    meta = read_policy_metadata(out)
+    assert np.allclose(meta["reference_path"], reference, atol=1e-9)
+    replayed = replay_policy(out).to_dict()
+    # (its problem is the metadata's map-frame JSON: the same up to the rotation's rounding)
+    assert np.allclose(replayed["planned_path"], answer["planned_path"], atol=1e-6)

@@ -49,7 +49,7 @@ from tcfpp_core.learning.train import (
     save_policy,
     train_dqn,
 )
-from tcfpp_core.problem import Problem, problem_from_dict, problem_to_dict
+from tcfpp_core.problem import Frame, Problem, problem_from_dict, problem_to_dict
 from tcfpp_core.sim.evaluate import evaluate_path
 from tcfpp_core.sim.metrics import Metrics
 from tcfpp_core.sim.params import DEFAULT_SIM, SimParams, sim_params_from_dict
@@ -286,14 +286,14 @@ class Fallback:
     path: Polyline
     metrics: Metrics
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON form."""
+    def to_dict(self, frame: Frame | None = None) -> dict[str, Any]:
+        """JSON form, its path and pose in ``frame``'s map frame (``None``: grid frame)."""
         return {
             "kind": self.kind,
-            "path": [list(p) for p in self.path],
+            "path": _points(self.path, frame),
             "reached_goal": bool(self.metrics.reached_goal),
             "termination": self.metrics.termination,
-            "metrics": _metrics_view(self.metrics),
+            "metrics": _metrics_view(self.metrics, frame),
         }
 
 
@@ -310,11 +310,22 @@ def _ended(termination: str) -> str:
     return _ENDS.get(termination, termination.replace("_", " "))
 
 
-def _metrics_view(m: Metrics) -> dict[str, Any]:
-    """The tracked metrics without the fields the result states once at its top."""
+def _points(path: Polyline, frame: Frame | None) -> list[list[float]]:
+    """A grid-frame path in ``frame``'s map frame (``None``: as it is)."""
+    if frame is None:
+        return [list(p) for p in path]
+    return [list(frame.to_map(p)) for p in path]
+
+
+def _metrics_view(m: Metrics, frame: Frame | None = None) -> dict[str, Any]:
+    """The tracked metrics without the fields the result states once at its top, the final
+    pose in ``frame``'s map frame (``None``: grid frame)."""
     out = m.to_dict()
     for k in ("reached_goal", "reached_path_end", "termination"):
         out.pop(k, None)
+    if frame is not None and not frame.is_identity:
+        x, y, th = m.final_pose
+        out["final_pose"] = [*frame.to_map((x, y)), frame.heading_to_map(th)]
     return out
 
 
@@ -409,29 +420,32 @@ class PlanResult:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON form, the label first: ``outcome``, ``summary``, ``reached_goal``,
-        ``plan_source``, ``termination``, then the path, its metrics and the rest."""
+        ``plan_source``, ``termination``, then the path, its metrics and the rest. Paths
+        and poses are in the map's frame (``map.frame``), as the problem was given and as
+        a reference path is answered."""
+        fr = self.reference.frame
         out: dict[str, Any] = {
             "outcome": self.outcome,
             "summary": self.summary,
             "reached_goal": self.reached_goal,
             "plan_source": self.plan_source,
             "termination": self.termination,
-            "planned_path": [list(p) for p in self.planned_path],
-            "metrics": _metrics_view(self.metrics),
+            "planned_path": _points(self.planned_path, fr),
+            "metrics": _metrics_view(self.metrics, fr),
             "h_signature": list(self.plan_h_signature),
             "advice": self.advice,
-            "fallback": None if self.fallback is None else self.fallback.to_dict(),
+            "fallback": None if self.fallback is None else self.fallback.to_dict(fr),
             "tried": [t.to_dict() for t in self.tried],
-            "reference_path": [list(p) for p in self.reference.reference_path or ()],
+            "reference_path": _points(self.reference.reference_path or (), fr),
             "reference_h_signature": list(self.reference.h_signature or ()),
-            "training_path": [list(p) for p in self.training_path],
-            "guide_path": [list(p) for p in self.guide],
+            "training_path": _points(self.training_path, fr),
+            "guide_path": _points(self.guide, fr),
         }
         if self.guide_metrics is not None:
             g = self.guide_metrics
             out["guide_tracking"] = {
                 "reached_goal": bool(g.reached_goal),
-                "metrics": _metrics_view(g),
+                "metrics": _metrics_view(g, fr),
                 "plan_no_worse": bool(self.reached_goal and no_worse_than(self.metrics, g)),
             }
         if self.progress is not None:
@@ -849,9 +863,10 @@ def _metadata(
         "pipeline": params.to_dict(),
         "training": params.dqn.to_dict(),
         "seed": seed,
-        "reference_path": [list(p) for p in prep.reference.reference_path or ()],
+        # in the map frame, as the problem above (informative: a replay plans them again)
+        "reference_path": _points(prep.reference.reference_path or (), problem.map.frame),
         "reference_h_signature": list(prep.reference.h_signature or ()),
-        "training_path": [list(p) for p in prep.training_path],
+        "training_path": _points(prep.training_path, problem.map.frame),
         "env": trained.env_params,
         "timesteps": done.timesteps,
         "episodes": done.episodes,
