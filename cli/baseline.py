@@ -52,15 +52,16 @@ def run(args: argparse.Namespace) -> int:
         from tcfpp_core.baselines.voronoi import homotopic_voronoi
 
         path = homotopic_voronoi(problem, sig)
+    fr = problem.map.frame  # the answer speaks the map frame, as the problem
     out: dict[str, object] = {
         "method": args.method,
         "h_signature": sig,
-        "path": [list(p) for p in path],
+        "path": [list(fr.to_map(p)) for p in path],
         "length": path_length(path),
     }
     if not args.no_metrics:
         from tcfpp_core.sim.evaluate import evaluate_path
 
-        out["metrics"] = evaluate_path(problem, path).metrics.to_dict()
+        out["metrics"] = evaluate_path(problem, path).to_dict(fr)["metrics"]
     print_json(out)
     return 0

@@ -65,15 +65,17 @@ def _read_path(file: str, problem: Problem) -> tuple[str, Polyline]:
     return path_from_document(read_json(file, "path"), problem.map, name=name)
 
 
-def _read_trace(file: str) -> TraceView:
-    """A trace file (``tcfpp simulate --trace``), or an evaluation answer with its trace."""
+def _read_trace(file: str, problem: Problem) -> TraceView:
+    """A trace file (``tcfpp simulate --trace``), or an evaluation answer with its trace;
+    either is in the problem's map frame."""
     from cli._io import read_json
     from tcfpp_core.viz import trace_from_dict
 
     data = read_json(file, "trace")
+    fr = problem.map.frame
     if isinstance(data, dict) and isinstance(data.get("trace"), dict) and "metrics" in data:
-        return trace_from_dict(data["trace"])
-    return trace_from_dict(data)
+        return trace_from_dict(data["trace"], frame=fr)
+    return trace_from_dict(data, frame=fr)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -95,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
         title=args.title,
     )
     paths = [_read_path(f, problem) for f in args.path]
-    trace = _read_trace(args.trace) if args.trace else None
+    trace = _read_trace(args.trace, problem) if args.trace else None
     out = Path(args.out)
     if out.parent and not out.parent.is_dir():
         raise FileNotFoundError(2, "No such directory", str(out.parent))

@@ -41,7 +41,8 @@ def run(args: argparse.Namespace) -> int:
     _, path = path_from_document(read_json(args.path, "path"), problem.map)
     params = sim_params_from_dict(read_json(args.params, "params") if args.params else None)
     evaluation = evaluate_path(problem, path, params, record_trace=bool(args.trace))
+    answer = evaluation.to_dict(problem.map.frame)  # in the map frame, as the path was
     if args.trace:
-        Path(args.trace).write_text(json.dumps(evaluation.trace, allow_nan=False), encoding="utf-8")
-    print_json(evaluation.metrics.to_dict())
+        Path(args.trace).write_text(json.dumps(answer["trace"], allow_nan=False), encoding="utf-8")
+    print_json(answer["metrics"])
     return 0

@@ -136,7 +136,8 @@ def evaluation_picture(
         record_trace=True,
     )
     problem = parse_problem(data, max_obstacles=max_obstacles, where="problem")
-    trace = trace_from_dict(answer["trace"]) if answer.get("trace") else None
+    fr = problem.map.frame  # the answer's trace is in the map frame, as the problem
+    trace = trace_from_dict(answer["trace"], frame=fr) if answer.get("trace") else None
     return _draw(problem, _paths(problem, ("path", {"path": path})), fmt, trace=trace)
 
 

@@ -30,6 +30,7 @@ from tcfpp_core.maps.mapio.mapserver import read_pgm
 from tcfpp_core.mission import mission_from_dict, new_mission, report_progress, request_leg
 from tcfpp_core.problem import problem_from_dict
 from tcfpp_core.sim.paths import path_from_document
+from tcfpp_core.viz import trace_from_dict
 from tests.mission_helpers import poses_along
 
 REPO = Path(__file__).resolve().parent.parent
@@ -422,3 +423,57 @@ def test_a_trained_plan_on_a_turned_origin_is_answered_in_the_map_frame(tmp_path
     replayed = replay_policy(out).to_dict()
     # (its problem is the metadata's map-frame JSON: the same up to the rotation's rounding)
     assert np.allclose(replayed["planned_path"], answer["planned_path"], atol=1e-6)
+
+
+def test_the_command_line_answers_in_the_map_frame_on_a_turned_origin(tmp_path: Path) -> None:
+    """``tcfpp baseline``, ``tcfpp simulate --trace`` and ``tcfpp render --trace`` on the
+    sandbox with its origin moved and turned: the baseline's path and every pose and
+    cable of the trace are in the map frame, and the picture reads the trace back into
+    the grid frame it draws in."""
+    yaw, ox, oy = 0.6, 3.0, -2.0
+    turned_yaml = SANDBOX_YAML.replace(
+        "origin: [-10.000000, -10.000000, 0.000000]", f"origin: [{ox}, {oy}, {yaw}]"
+    )
+    c, s = math.cos(yaw), math.sin(yaw)
+
+    def to_turned(p: Sequence[float]) -> list[float]:
+        gx, gy = p[0] + 10.0, p[1] + 10.0
+        return [ox + c * gx - s * gy, oy + s * gx + c * gy]
+
+    goal = to_turned(PILLAR_GOALS[0])
+    data = _problem((goal[0], goal[1]))
+    data["start"] = dict(zip("xy", to_turned(START), strict=True))
+    data["cable"] = {"base": to_turned((-1.6, -1.6)), "length": 12.0}
+    data["map"] = import_map_server(turned_yaml, SANDBOX_PGM).map
+    prob = tmp_path / "turned.json"
+    prob.write_text(json.dumps(data))
+
+    r = tcfpp("baseline", "dijkstra", str(prob))
+    assert r.returncode == 0, r.stderr
+    base = json.loads(r.stdout)
+    assert base["path"][0] == pytest.approx(to_turned(START), abs=1e-6)
+    assert base["path"][-1] == pytest.approx(goal, abs=1e-6)
+    assert base["metrics"]["reached_goal"] is True
+    assert math.dist(base["metrics"]["final_pose"][:2], goal) < 0.3
+
+    path = tmp_path / "path.json"
+    path.write_text(json.dumps({"path": base["path"]}))
+    trace = tmp_path / "trace.json"
+    r = tcfpp("simulate", str(prob), "--path", str(path), "--trace", str(trace))
+    assert r.returncode == 0, r.stderr
+    metrics = json.loads(r.stdout)
+    # the baseline's own tracking, up to the rounding of the path's trip through the frame
+    assert metrics["reached_goal"] is True and metrics["steps"] == base["metrics"]["steps"]
+    assert metrics["final_pose"] == pytest.approx(base["metrics"]["final_pose"], abs=1e-6)
+    steps = json.loads(trace.read_text())["steps"]
+    assert steps[0]["pose"][:2] == pytest.approx(to_turned(START), abs=1e-6)
+    assert steps[-1]["pose"] == pytest.approx(metrics["final_pose"], abs=1e-5)  # rounded
+    assert steps[-1]["cable"][0] == pytest.approx(to_turned((-1.6, -1.6)), abs=1e-6)
+
+    problem = problem_from_dict(data)
+    view = trace_from_dict(json.loads(trace.read_text()), frame=problem.map.frame)
+    grid_start = problem.start.xy
+    assert (view.poses[0].x, view.poses[0].y) == pytest.approx(grid_start, abs=1e-6)
+    assert view.cables[-1][0] == pytest.approx(problem.cable.base, abs=1e-6)
+    r = tcfpp("render", str(prob), "--trace", str(trace), "--out", str(tmp_path / "t.png"))
+    assert r.returncode == 0, r.stderr

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 
 from tcfpp_core._types import Point, Polyline
 from tcfpp_core.exceptions import InvalidOption, InvalidPath
-from tcfpp_core.problem import Pose, Problem, Rectangle, WorldMap
+from tcfpp_core.problem import Frame, Pose, Problem, Rectangle, WorldMap
 
 if TYPE_CHECKING:  # pragma: no cover - annotations only; matplotlib is imported lazily
     from matplotlib.artist import Artist
@@ -139,8 +139,11 @@ _Columns = tuple[list[Pose], list[Polyline], dict[str, list[bool]]]
 """Poses, cables and contact flags read from a trace, before the common checks."""
 
 
-def trace_from_dict(data: object, where: str = "trace") -> TraceView:
-    """Read the picture's view of a trace JSON (``tcfpp simulate --trace``).
+def trace_from_dict(data: object, where: str = "trace", frame: Frame | None = None) -> TraceView:
+    """Read the picture's view of a trace JSON (``tcfpp simulate --trace``, an
+    evaluation's ``trace``), its poses and cables given in ``frame``'s map frame (as every
+    trace the service and the command line write) and returned in the grid frame the
+    picture is drawn in (``None``: given in the grid frame).
 
     Accepted shapes: ``{"steps": [{"pose": [x, y, θ], "cable": [[x, y], ...],
     "cable_obstacle": b, ...}, ...]}`` (contact flags at the step's top level or under
@@ -162,6 +165,9 @@ def trace_from_dict(data: object, where: str = "trace") -> TraceView:
             raise InvalidPath("must have one flag per step", f"{where}.{key}")
     if not poses:
         raise InvalidPath("the trace has no steps", f"{where}.steps")
+    if frame is not None and not frame.is_identity:
+        poses = [Pose(*frame.to_grid(p.xy), frame.heading_to_grid(p.theta)) for p in poses]
+        cables = [tuple(frame.to_grid(q) for q in c) for c in cables]
     return TraceView(
         poses=tuple(poses),
         cables=tuple(cables),
