@@ -16,6 +16,7 @@ const state = {
   trace: null, // the trace played back
   planSeq: 0,
   mission: null, // the mission being driven, as GET /v1/missions/{id} returns it
+  bounds: null, // [x0, y0, x1, y1]: the map's box in its own frame (what is drawn)
 };
 window.tcfppConsole = state;
 
@@ -67,10 +68,20 @@ function setProblem(p) {
   delete state.problem.cable.nodes;
   $("#cable-length").value = p.cable.length;
   $("#clearance").value = p.robot?.clearance ?? "";
+  // Everything is drawn in the map's frame, as the API takes and answers positions; the
+  // map's geometry (grid frame) is placed in it by map.frame.origin [x, y, yaw].
   const { width, height } = p.map;
-  const pad = Math.max(width, height) * 0.02;
-  $("#map").setAttribute("viewBox", `${-pad} ${-pad} ${width + 2 * pad} ${height + 2 * pad}`);
-  $("#world").setAttribute("transform", `translate(0 ${height}) scale(1 -1)`);
+  const [ox, oy, yaw] = p.map.frame?.origin || [0, 0, 0];
+  const c = Math.cos(yaw), s = Math.sin(yaw);
+  const corners = [[0, 0], [width, 0], [width, height], [0, height]].map(
+    ([x, y]) => [ox + c * x - s * y, oy + s * x + c * y]);
+  const xs = corners.map((q) => q[0]), ys = corners.map((q) => q[1]);
+  state.bounds = [Math.min(...xs), Math.min(...ys), Math.max(...xs), Math.max(...ys)];
+  const [x0, y0, x1, y1] = state.bounds;
+  const pad = Math.max(x1 - x0, y1 - y0) * 0.02;
+  $("#map").setAttribute("viewBox", `${x0 - pad} ${y0 - pad} ${x1 - x0 + 2 * pad} ${y1 - y0 + 2 * pad}`);
+  $("#world").setAttribute("transform", `translate(0 ${y0 + y1}) scale(1 -1)`);
+  $("#grid").setAttribute("transform", `translate(${ox} ${oy}) rotate(${(yaw * 180) / Math.PI})`);
   const bg = $("#world-bg");
   bg.setAttribute("width", width);
   bg.setAttribute("height", height);
@@ -223,8 +234,8 @@ function tr(cells) {
 
 function worldPoint(ev) {
   const pt = new DOMPoint(ev.clientX, ev.clientY).matrixTransform($("#world").getScreenCTM().inverse());
-  const { width, height } = state.problem.map;
-  return [Math.min(Math.max(pt.x, 0), width), Math.min(Math.max(pt.y, 0), height)];
+  const [x0, y0, x1, y1] = state.bounds; // the map in its own frame
+  return [Math.min(Math.max(pt.x, x0), x1), Math.min(Math.max(pt.y, y0), y1)];
 }
 
 function applyTool(tool, [x, y], dragging) {
@@ -272,18 +283,41 @@ async function loadMaps() {
   sel.replaceChildren();
   for (const m of maps) {
     const o = document.createElement("option");
-    o.value = m.name;
-    o.textContent = `${m.name}${m.scenario ? ` (scenario ${m.scenario})` : ""}`;
-    o.title = m.description || "";
+    // a bundled problem by name; a stored map (POST /v1/maps, say a SLAM map) by its id
+    o.value = m.stored ? m.id : m.name;
+    o.textContent = m.stored
+      ? `${m.name || m.id} (stored map, ${m.obstacles} obstacles)`
+      : `${m.name}${m.scenario ? ` (scenario ${m.scenario})` : ""}`;
+    o.title = m.description || m.id || "";
     sel.append(o);
   }
-  if (maps.length) await selectMap(maps[0].name);
+  if (maps.length) await selectMap(sel.options[0].value);
 }
 
 async function selectMap(name) {
   const m = await api("GET", `/v1/maps/${encodeURIComponent(name)}`);
-  const problem = m.problem || m; // a map answer may wrap the problem
-  setProblem(problem);
+  if (m.problem) return setProblem(m.problem); // an answer that wraps its problem
+  if (m.start) return setProblem(m); // a bundled problem
+  setProblem(problemOn(m.map)); // a stored map: the robot, goal and base still to be placed
+}
+
+// A first problem on a stored map, for the operator to edit: start, goal and cable base on
+// the grid's middle row, a small robot (0.15 m, a TurtleBot's size), and a cable as long as
+// the map's diagonal; positions in the map's frame, as the API takes them.
+function problemOn(map) {
+  const [ox, oy, yaw] = map.frame?.origin || [0, 0, 0];
+  const at = (fx, fy) => {
+    const x = fx * map.width, y = fy * map.height;
+    return [ox + Math.cos(yaw) * x - Math.sin(yaw) * y, oy + Math.sin(yaw) * x + Math.cos(yaw) * y];
+  };
+  const [sx, sy] = at(0.35, 0.5), [gx, gy] = at(0.65, 0.5);
+  return {
+    map,
+    robot: { radius: 0.15 },
+    start: { x: sx, y: sy },
+    goal: { x: gx, y: gy },
+    cable: { base: at(0.3, 0.5), length: Math.round(Math.hypot(map.width, map.height)) },
+  };
 }
 
 // ---- training jobs and their live progress ------------------------------------------------

@@ -11,6 +11,7 @@ copy of it).
 
 from __future__ import annotations
 
+import math
 import os
 import shutil
 from collections.abc import Iterator
@@ -345,4 +346,72 @@ def test_console_drives_a_mission_leg_and_carries_the_cable(
     assert st["cable"]["h_signature"], "the leg past the obstacles leaves the cable wound"
     cls = ", ".join(str(k) for k in st["cable"]["h_signature"])
     assert f"cable class [{cls}]" in page.locator("#mission-state").inner_text()
+    assert blocked == []
+
+
+def test_console_plans_on_a_stored_slam_map_in_its_own_frame(
+    offline_page: tuple[Any, list[str]], service: str
+) -> None:
+    """A SLAM map (the TurtleBot3 sandbox) stored with its origin moved to (3, -2) and
+    turned by 0.6 rad: the console lists it, draws its grid placed by that origin, takes
+    the clicked start, goal and base in the map frame, and draws the server's answer."""
+    page, blocked = offline_page
+    data = ROOT / "tests" / "data" / "maps"
+    yaml = (data / "tb3_sandbox.yaml").read_text()
+    turned = yaml.replace("origin: [-10.000000, -10.000000, 0.000000]", "origin: [3.0, -2.0, 0.6]")
+    assert turned != yaml
+    api = httpx.Client(base_url=service, timeout=60)
+    files = {
+        "yaml": ("turned.yaml", turned),
+        "image": ("tb3_sandbox.pgm", (data / "tb3_sandbox.pgm").read_bytes()),
+    }
+    r = api.post("/v1/maps", files=files, params={"name": "turned sandbox"})
+    assert r.status_code in (200, 201), r.text
+    map_id = r.json()["id"]
+    c, s = math.cos(0.6), math.sin(0.6)
+
+    def turn(x: float, y: float) -> tuple[float, float]:
+        gx, gy = x + 10.0, y + 10.0  # the plain sandbox's map frame -> its grid
+        return (3.0 + c * gx - s * gy, -2.0 + s * gx + c * gy)
+
+    page.goto(service + "/")
+    page.wait_for_function("document.querySelector('#feasibility').dataset.state !== undefined")
+    page.wait_for_function(
+        f"[...document.querySelectorAll('#map-select option')].some(o => o.value === '{map_id}')"
+    )
+    assert "stored map" in page.locator(f"#map-select option[value='{map_id}']").inner_text()
+    page.select_option("#map-select", map_id)
+    page.wait_for_function("window.tcfppConsole.problem.map.frame !== undefined")
+    # the grid (obstacles, background) is placed in the map frame by the origin
+    m = page.evaluate(
+        """() => {
+            const w = document.querySelector('#world').getCTM().inverse();
+            const g = w.multiply(document.querySelector('#grid').getCTM());
+            return [g.a, g.b, g.c, g.d, g.e, g.f];
+        }"""
+    )
+    assert m == pytest.approx([c, s, -s, c, 3.0, -2.0], abs=1e-6)
+
+    for tool, (x, y) in (("goal", (0.55, 0.55)), ("base", (-1.6, -1.6)), ("start", (-1.6, -0.55))):
+        seq = page.evaluate("window.tcfppConsole.planSeq")
+        page.check(f"input[name=tool][value={tool}]")
+        _click_world(page, *turn(x, y))
+        # this edit's plan has run (a plan between edits may fail: the robot still sits
+        # where the first problem put it)
+        page.wait_for_function(
+            """(seq) => window.tcfppConsole.planSeq > seq
+                && document.querySelector('#feasibility').dataset.state !== 'planning'""",
+            arg=seq,
+        )
+    problem = page.evaluate("window.tcfppConsole.problem")
+    goal = (problem["goal"]["x"], problem["goal"]["y"])
+    assert goal == pytest.approx(turn(0.55, 0.55), abs=0.05)  # a click is a few cm wide
+    assert page.locator("#feasibility").get_attribute("data-state") == "feasible", _banner(page)
+    ref = api.post("/v1/reference-paths", json=problem).json()
+    assert ref["feasible"] and ref["frame_id"] == "map"
+    drawn = page.locator("#ref-path").get_attribute("points").split()
+    assert len(drawn) == len(ref["reference_path"])
+    for got, want in zip(drawn, ref["reference_path"], strict=True):
+        assert tuple(map(float, got.split(","))) == pytest.approx(tuple(want), abs=1e-9)
+    assert math.dist(ref["reference_path"][-1], goal) < 1e-6  # in the map frame
     assert blocked == []
