@@ -91,6 +91,32 @@ def _problem(goal: tuple[float, float], **extra: object) -> dict[str, object]:
     }
 
 
+YAW, OX, OY = 0.6, 3.0, -2.0
+"""A moved and turned origin for the sandbox: the same grid, placed elsewhere in its frame."""
+TURNED_YAML = SANDBOX_YAML.replace(
+    "origin: [-10.000000, -10.000000, 0.000000]", f"origin: [{OX}, {OY}, {YAW}]"
+)
+
+
+def to_turned(p: Sequence[float]) -> list[float]:
+    """A point ``[x, y]`` or pose ``[x, y, θ]`` of the sandbox's own map frame in the turned
+    one: the same grid point (own frame -> grid -> turned frame)."""
+    c, s = math.cos(YAW), math.sin(YAW)
+    gx, gy = p[0] + 10.0, p[1] + 10.0
+    out = [OX + c * gx - s * gy, OY + s * gx + c * gy]
+    return out + ([math.remainder(float(p[2]) + YAW, 2 * math.pi)] if len(p) > 2 else [])
+
+
+def _turned_problem(goal: tuple[float, float]) -> dict[str, Any]:
+    """:func:`_problem` on the turned sandbox, every position moved into its frame."""
+    gx, gy = to_turned(goal)
+    data = _problem((gx, gy))
+    data["start"] = dict(zip("xy", to_turned(START), strict=True))
+    data["cable"] = {"base": to_turned((-1.6, -1.6)), "length": 12.0}
+    data["map"] = import_map_server(TURNED_YAML, SANDBOX_PGM).map
+    return data
+
+
 @pytest.fixture(scope="module")
 def sandbox_map(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("maps") / "sandbox-map.json"
@@ -292,19 +318,11 @@ def test_a_mission_on_a_turned_origin_carries_the_same_cable_as_on_the_plain_one
     as driven along its guide (map frame, as a robot reports it); the second is not
     reported, so the simulator drives it at the next request; the third is reported with
     a measured cable, the second state's cable moved to the goal."""
-    yaw, ox, oy = 0.6, 3.0, -2.0
-    turned_yaml = SANDBOX_YAML.replace(
-        "origin: [-10.000000, -10.000000, 0.000000]", f"origin: [{ox}, {oy}, {yaw}]"
-    )
-    c, s = math.cos(yaw), math.sin(yaw)
 
     def plain_frame(p: Sequence[float]) -> list[float]:
         return [float(v) for v in p]
 
-    def turned_frame(p: Sequence[float]) -> list[float]:
-        gx, gy = p[0] + 10.0, p[1] + 10.0
-        out = [ox + c * gx - s * gy, oy + s * gx + c * gy]
-        return out + ([math.remainder(float(p[2]) + yaw, 2 * math.pi)] if len(p) > 2 else [])
+    turned_frame = to_turned
 
     def run(yaml_text: str, to: Callable[[Sequence[float]], list[float]]) -> dict[str, Any]:
         sx, sy = to(START)
@@ -334,7 +352,7 @@ def test_a_mission_on_a_turned_origin_carries_the_same_cable_as_on_the_plain_one
         return {"plans": plans, "doc": m.to_dict(m.map.frame), "history": m.history()}
 
     plain = run(SANDBOX_YAML, plain_frame)
-    turned = run(turned_yaml, turned_frame)
+    turned = run(TURNED_YAML, turned_frame)
 
     def close(a: Any, b: Any) -> bool:
         return bool(np.allclose(np.asarray(a, float), np.asarray(b, float), atol=1e-6))
@@ -389,21 +407,8 @@ def test_a_trained_plan_on_a_turned_origin_is_answered_in_the_map_frame(tmp_path
     """The fast preset (a small budget) on the sandbox with its origin moved and turned:
     every path and pose of the answer, and of the policy's metadata and replay, is in the
     map frame, as the problem was given and as the reference path is answered."""
-    yaw, ox, oy = 0.6, 3.0, -2.0
-    turned_yaml = SANDBOX_YAML.replace(
-        "origin: [-10.000000, -10.000000, 0.000000]", f"origin: [{ox}, {oy}, {yaw}]"
-    )
-    c, s = math.cos(yaw), math.sin(yaw)
-
-    def to_turned(p: Sequence[float]) -> list[float]:
-        gx, gy = p[0] + 10.0, p[1] + 10.0
-        return [ox + c * gx - s * gy, oy + s * gx + c * gy]
-
     goal = to_turned(PILLAR_GOALS[0])
-    data = _problem((goal[0], goal[1]))
-    data["start"] = dict(zip("xy", to_turned(START), strict=True))
-    data["cable"] = {"base": to_turned((-1.6, -1.6)), "length": 12.0}
-    problem = problem_from_dict({**data, "map": import_map_server(turned_yaml, SANDBOX_PGM).map})
+    problem = problem_from_dict(_turned_problem(PILLAR_GOALS[0]))
     reference = compute_reference_path(problem).to_dict()["reference_path"]
     out = tmp_path / "p.zip"
     plan = train_and_plan(problem, preset_params("fast", {"total_timesteps": 1000}), out_path=out)
@@ -430,21 +435,8 @@ def test_the_command_line_answers_in_the_map_frame_on_a_turned_origin(tmp_path: 
     sandbox with its origin moved and turned: the baseline's path and every pose and
     cable of the trace are in the map frame, and the picture reads the trace back into
     the grid frame it draws in."""
-    yaw, ox, oy = 0.6, 3.0, -2.0
-    turned_yaml = SANDBOX_YAML.replace(
-        "origin: [-10.000000, -10.000000, 0.000000]", f"origin: [{ox}, {oy}, {yaw}]"
-    )
-    c, s = math.cos(yaw), math.sin(yaw)
-
-    def to_turned(p: Sequence[float]) -> list[float]:
-        gx, gy = p[0] + 10.0, p[1] + 10.0
-        return [ox + c * gx - s * gy, oy + s * gx + c * gy]
-
     goal = to_turned(PILLAR_GOALS[0])
-    data = _problem((goal[0], goal[1]))
-    data["start"] = dict(zip("xy", to_turned(START), strict=True))
-    data["cable"] = {"base": to_turned((-1.6, -1.6)), "length": 12.0}
-    data["map"] = import_map_server(turned_yaml, SANDBOX_PGM).map
+    data = _turned_problem(PILLAR_GOALS[0])
     prob = tmp_path / "turned.json"
     prob.write_text(json.dumps(data))
 
