@@ -117,8 +117,12 @@ def submit_job(
     body: dict[str, Any],
     idempotency_key: str | None,
     max_active: int,
+    reference: Any | None = None,
 ) -> tuple[dict[str, Any], bool]:
     """Validate, plan the reference path, record the job and publish it.
+
+    ``reference`` is the problem's ``ReferencePathResult`` when the caller has already
+    computed it (a mission leg's, in a planning lane); else it is computed here.
 
     Returns:
         ``(job view, created)``; ``created`` is false when an Idempotency-Key replays.
@@ -150,7 +154,7 @@ def submit_job(
     ctx.policies.check_quota(
         tenant, estimated_policy_bytes(params), ctx.settings.policy_quota_bytes
     )
-    ref = reference_path_result(problem)
+    ref = reference if reference is not None else reference_path_result(problem)
     if not ref.feasible or ref.reference_path is None:
         raise InfeasibleGoal(
             ref.to_dict().get("message")

@@ -40,8 +40,8 @@ from services.errors import Conflict, ServiceError
 from services.jobs import submit_job, validate_training
 from services.limits import PlanningLimits
 from services.mission_store import MissionRecord
-from services.planning import CPU_SLOT
-from tcfpp_core.exceptions import InvalidOption, InvalidProblem, TcfppError
+from services.planning import CPU_SLOT, reference_path_result
+from tcfpp_core.exceptions import InvalidOption, InvalidProblem, LimitExceeded, TcfppError
 from tcfpp_core.mission import (
     Mission,
     mission_from_dict,
@@ -134,8 +134,12 @@ def mission_view(rec: MissionRecord, parts: dict[str, Any] | None = None) -> dic
 # -- the CPU work, a pure function of JSON (run in a planning lane's process) ---------------
 
 
-def _budgeted(m: Mission, budget: dict[str, Any]) -> Mission:
-    return dataclasses.replace(m, planner=dataclasses.replace(m.planner, **budget))
+def _budgeted(m: Mission, lim: PlanningLimits) -> Mission:
+    """``m`` with the service's search budget (memory and deadline) on its planner."""
+    planner = dataclasses.replace(
+        m.planner, max_search_bytes=lim.max_search_bytes, deadline_s=lim.deadline_s
+    )
+    return dataclasses.replace(m, planner=planner)
 
 
 def _create_task(data: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -146,24 +150,25 @@ def _create_task(data: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
 
 def _leg_task(
     doc: dict[str, Any],
-    budget: dict[str, Any],
+    lim: PlanningLimits,
     goal: Any,
     h: Any,
-    want_problem: bool,
-) -> tuple[dict[str, Any] | None, tuple[dict[str, Any], int | None, dict[str, Any] | None]]:
+    want_job: bool,
+) -> tuple[dict[str, Any] | None, tuple[dict[str, Any], int | None, Any]]:
     """:func:`~tcfpp_core.mission.request_leg` on the stored mission, its searches held to
-    ``budget``. Returns the new stored JSON (``None``: unchanged), and the plan's JSON,
-    the new leg's index (``None``: refused) and, if ``want_problem``, the leg's problem
-    (for its training job)."""
+    the service's budget. Returns the new stored JSON (``None``: unchanged), and the
+    plan's JSON, the new leg's index (``None``: refused) and, if ``want_job``, the leg's
+    problem JSON with its reference path (for its training job; planned here too)."""
     before = mission_from_dict(doc)
-    budgeted = _budgeted(before, budget)
+    budgeted = _budgeted(before, lim)
     after, plan, leg = request_leg(budgeted, goal, h_signature=h)
-    problem = None
-    if leg is not None and want_problem:
+    job = None
+    if leg is not None and want_job:
         assert leg.goal is not None
         state = after.states[leg.start_state]
-        problem = problem_to_dict(state_problem(state, leg.goal, after.map, after.robot))
-    answer = (plan.to_dict(), None if leg is None else leg.index, problem)
+        problem = state_problem(state, leg.goal, after.map, after.robot)
+        job = (problem_to_dict(problem), reference_path_result(problem, limits=lim))
+    answer = (plan.to_dict(), None if leg is None else leg.index, job)
     if after is budgeted:  # refused, and no open leg was closed: nothing to write
         return None, answer
     # the budget is the service's, not the mission's: it is not stored
@@ -171,13 +176,13 @@ def _leg_task(
 
 
 def _report_task(
-    doc: dict[str, Any], budget: dict[str, Any], body: dict[str, Any]
+    doc: dict[str, Any], lim: PlanningLimits, body: dict[str, Any]
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """:func:`~tcfpp_core.mission.report_progress` on the stored mission: the new stored
     JSON and its view's parts."""
     before = mission_from_dict(doc)
     after = report_progress(
-        _budgeted(before, budget),
+        _budgeted(before, lim),
         body.get("poses"),
         measured_cable=body.get("measured_cable"),
         done=bool(body.get("done", True)),
@@ -187,14 +192,21 @@ def _report_task(
     return after.to_dict(), _parts(after)
 
 
-def _budget(lim: PlanningLimits) -> dict[str, Any]:
-    return {"max_search_bytes": lim.max_search_bytes, "deadline_s": lim.deadline_s}
-
-
 def _light(problem: dict[str, Any], planner: Any, lim: PlanningLimits) -> bool:
-    """Whether a mission of creation body ``problem`` plans in the light lane."""
+    """Whether a mission of this size (the map, and the cable of ``problem``: the creation
+    body, or the current state's) and planner plans in the light lane."""
     method = planner.get("method") if isinstance(planner, dict) else None
     return limits.is_light(problem, lim, method=method or "default")
+
+
+def _doc_light(doc: dict[str, Any], lim: PlanningLimits) -> bool:
+    """:func:`_light` of a stored mission: its map and its current cable."""
+    states = doc.get("states") or [{}]
+    size = {
+        "map": (doc.get("problem") or {}).get("map"),
+        "cable": {"nodes": (states[-1].get("cable") or {}).get("nodes")},
+    }
+    return _light(size, doc.get("planner"), lim)
 
 
 # -- the use cases ---------------------------------------------------------------------------
@@ -250,14 +262,13 @@ async def _update(
     task: Callable[..., tuple[dict[str, Any] | None, Any]],
     *args: Any,
 ) -> tuple[MissionRecord, Any]:
-    """Run ``task(doc, budget, *args)`` on the stored mission under compare-and-set (see
+    """Run ``task(doc, planning_limits, *args)`` on the stored mission under compare-and-set (see
     the module doc); the record after the write (or as read, when nothing changed) and
     the task's result."""
-    budget = _budget(planning_limits)
     for attempt in range(MAX_ATTEMPTS):
         rec = await asyncio.to_thread(ctx.missions.get, mission_id, tenant)
-        light = _light(dict(rec.doc.get("problem") or {}), rec.doc.get("planner"), planning_limits)
-        doc, result = await compute(light, task, rec.doc, budget, *args)
+        light = _doc_light(rec.doc, planning_limits)
+        doc, result = await compute(light, task, rec.doc, planning_limits, *args)
         if doc is None:
             return rec, result
         version = await asyncio.to_thread(
@@ -311,7 +322,7 @@ async def plan_leg(
         except TcfppError as exc:
             field = (exc.field or "training").replace("training", "train", 1)
             raise type(exc)(exc.message, field) from None
-    rec, (plan, index, problem) = await _update(
+    rec, (plan, index, job) = await _update(
         ctx,
         tenant,
         mission_id,
@@ -337,7 +348,7 @@ async def plan_leg(
             tenant,
             rec.id,
             index,
-            problem,
+            job,
             dict(train),
             max_active,
         )
@@ -350,12 +361,14 @@ def _submit_training(
     tenant: str,
     mission_id: str,
     index: int,
-    problem: dict[str, Any],
+    job: tuple[dict[str, Any], Any],
     train: dict[str, Any],
     max_active: int,
 ) -> dict[str, Any]:
     """Submit the leg's training job (idempotent per leg) and record it, or why it could not
-    be submitted, on the leg."""
+    be submitted, on the leg. ``job``: the leg's problem JSON and its reference path, both
+    computed in the planning lane."""
+    problem, reference = job
     try:
         view, _ = submit_job(
             ctx,
@@ -364,6 +377,7 @@ def _submit_training(
             body={"problem": problem, "training": train},
             idempotency_key=f"mission:{mission_id}:leg:{index}",
             max_active=max_active,
+            reference=reference,
         )
         entry: dict[str, Any] = {"id": view["id"]}
     except (ServiceError, TcfppError) as exc:
@@ -388,6 +402,14 @@ async def report(
     Raises:
         InvalidPath, InvalidOption: naming the field (``poses[i]``, ``measured_cable[i]``).
     """
+    cable = body.get("measured_cable")
+    if isinstance(cable, list) and len(cable) > planning_limits.max_cable_nodes:
+        raise LimitExceeded(
+            f"the measured cable has {len(cable)} points; at most "
+            f"{planning_limits.max_cable_nodes} are accepted (limit max_cable_nodes)",
+            "measured_cable",
+            limit="max_cable_nodes",
+        )
     rec, parts = await _update(
         ctx, tenant, mission_id, planning_limits, compute, _report_task, body
     )

@@ -245,7 +245,7 @@ class PolicyStore:
         floor = f"({time.time():.6f}"  # expired entries are not listed (the quota prunes them)
         out: list[PolicyInfo] = []
         last: tuple[float, str] | None = None
-        batch, offset = max(limit * 2, 50), 0
+        batch, offset = limit + 10, 0  # a little more than a page: ties, deleted entries
         while True:
             rows = self._r.zrevrangebyscore(
                 key, top, floor, start=offset, num=batch, withscores=True

@@ -346,9 +346,19 @@ def test_a_mission_on_a_turned_origin_carries_the_same_cable_as_on_the_plain_one
         # the third leg driven along its guide, with the cable measured at its end
         cable = [*m.to_dict(m.map.frame)["states"][-1]["cable"]["nodes"], guide[-1]]
         m = report_progress(m, poses_along(guide), measured_cable=cable)
-        # what the mission stores it gives back, bit for bit
+        # a leg in a requested class (as an unwinding advice asks) speaks the frame too;
+        # the mission is a value, so asking leaves ``m`` as it was
+        gx, gy = to(PILLAR_GOALS[2])
+        h = request_leg(m, {"x": gx, "y": gy})[1].reference.h_signature
+        _, asked, _ = request_leg(m, {"x": gx, "y": gy}, h_signature=h)
+        assert asked.requested_h_signature == h and asked.feasible
+        plans.append(asked.to_dict())
+        # what the mission stores it gives back, bit for bit; what it shows is refused
         stored = json.loads(json.dumps(m.to_dict()))
         assert mission_from_dict(stored).to_dict() == m.to_dict()
+        with pytest.raises(InvalidProblem) as shown:
+            mission_from_dict(m.to_dict(m.map.frame))
+        assert shown.value.field == "frame"
         return {"plans": plans, "doc": m.to_dict(m.map.frame), "history": m.history()}
 
     plain = run(SANDBOX_YAML, plain_frame)
@@ -461,6 +471,12 @@ def test_the_command_line_answers_in_the_map_frame_on_a_turned_origin(tmp_path: 
     assert steps[0]["pose"][:2] == pytest.approx(to_turned(START), abs=1e-6)
     assert steps[-1]["pose"] == pytest.approx(metrics["final_pose"], abs=1e-5)  # rounded
     assert steps[-1]["cable"][0] == pytest.approx(to_turned((-1.6, -1.6)), abs=1e-6)
+
+    # a path point off the map is named where the caller put it, in the map frame
+    off = tmp_path / "off.json"
+    off.write_text(json.dumps({"path": [base["path"][0], [40.0, 40.0]]}))
+    r = tcfpp("simulate", str(prob), "--path", str(off))
+    assert r.returncode == 2 and "(40, 40) lies outside the map" in r.stderr, r.stderr
 
     problem = problem_from_dict(data)
     view = trace_from_dict(json.loads(trace.read_text()), frame=problem.map.frame)

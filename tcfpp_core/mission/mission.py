@@ -192,13 +192,16 @@ class Mission:
         ``frame``'s map frame (``self.map.frame``: as the mission is shown). The plans
         are kept as they were answered, in the map frame."""
         fr = frame
-        return {
+        out = {
             "format": MISSION_FORMAT,
             "problem": dict(self.problem),
             "planner": _planner_dict(self.planner),
             "states": [s.to_dict(fr) for s in self.states],
             "legs": [leg.to_dict(fr) for leg in self.legs],
         }
+        if fr is not None:
+            out["frame"] = "map"  # shown, not stored: mission_from_dict refuses it
+        return out
 
     def history(self) -> list[dict[str, Any]]:
         """The cable over time: one row per state (pose in the map frame, class, taut,
@@ -285,6 +288,12 @@ def mission_from_dict(data: Mapping[str, Any]) -> Mission:
     """
     if not isinstance(data, Mapping) or data.get("format") != MISSION_FORMAT:
         raise InvalidProblem(f"not a mission file (format {MISSION_FORMAT!r})", "format")
+    if data.get("frame") == "map":
+        raise InvalidProblem(
+            "this is a mission as shown (its positions in the map frame), not a mission "
+            "file; use the mission file itself",
+            "frame",
+        )
     try:
         body = data["problem"]
         problem = _creation_problem(body)

@@ -137,6 +137,7 @@ def _in_class(
         message=None if ok else INFEASIBLE_MESSAGE.format(length=cable_len),
         complete=True,
         search_bound=None,
+        frame=wmap.frame,  # answered in the map's frame, as Algorithm 2's choice is
     )
 
 

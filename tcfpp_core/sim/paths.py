@@ -62,11 +62,11 @@ def validate_path(path: object, wmap: WorldMap, field: str = "path") -> Polyline
             xy.append(v)
         x, y = xy
         if not (0.0 <= x <= wmap.width and 0.0 <= y <= wmap.height):
-            raise InvalidPath(
-                f"point ({x:g}, {y:g}) lies outside the map [0, {wmap.width:g}] x "
-                f"[0, {wmap.height:g}]",
-                where,
-            )
+            mx, my = wmap.frame.to_map((x, y))  # where the caller gave it
+            box = f"[0, {wmap.width:g}] x [0, {wmap.height:g}]"
+            if not wmap.frame.is_identity:
+                box += " of the grid frame (map.frame)"
+            raise InvalidPath(f"point ({mx:g}, {my:g}) lies outside the map {box}", where)
         out.append((x, y))
     return tuple(out)
 

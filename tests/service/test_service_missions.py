@@ -238,6 +238,17 @@ def test_a_mission_past_the_planning_limits_is_refused_and_not_stored(make_clien
     err = r.json()["errors"][0]
     assert (err["field"], err["limit"]) == ("map.obstacles", "max_total_vertices")
     assert "location" not in r.headers
+    # a measured cable is held to the cable-node limit too, and nothing is written
+    small = make_client(max_cable_nodes=5)
+    mid = _create(small, mission_body())["id"]
+    cable = [[0.75 + 0.1 * i, 5.25] for i in range(6)]
+    r = small.post(
+        f"/v1/missions/{mid}/progress", json={"poses": [[1.5, 7.5, 0.0]], "measured_cable": cable}
+    )
+    assert r.status_code == 422, r.text
+    err = r.json()["errors"][0]
+    assert (err["field"], err["limit"]) == ("measured_cable", "max_cable_nodes")
+    assert small.get(f"/v1/missions/{mid}").json()["version"] == 1
 
 
 def test_a_legs_planning_runs_in_a_planning_lane_within_the_services_budgets(
