@@ -17,6 +17,7 @@ from services.context import ServiceContext
 from services.dispatch import Dispatcher
 from services.errors import IdempotencyMismatch, Unavailable
 from services.job_store import JOB_STATES, JobRecord
+from services.limits import PlanningLimits, check_problem
 from services.planning import parse_problem, reference_path_result
 from tcfpp_core.exceptions import InfeasibleGoal, InvalidOption
 from tcfpp_core.learning.params import DQNParams
@@ -118,11 +119,14 @@ def submit_job(
     idempotency_key: str | None,
     max_active: int,
     reference: Any | None = None,
+    limits: PlanningLimits | None = None,
 ) -> tuple[dict[str, Any], bool]:
     """Validate, plan the reference path, record the job and publish it.
 
     ``reference`` is the problem's ``ReferencePathResult`` when the caller has already
-    computed it (a mission leg's, in a planning lane); else it is computed here.
+    computed it (a mission leg's, in a planning lane); else it is computed here, held to
+    ``limits`` (the problem's size is checked against them first, and the search gets
+    their memory budget and deadline) when they are given.
 
     Returns:
         ``(job view, created)``; ``created`` is false when an Idempotency-Key replays.
@@ -145,6 +149,8 @@ def submit_job(
                     "Idempotency-Key",
                 )
             return job_view(ctx.jobs.get(job_id, tenant)), False
+    if limits is not None and isinstance(body.get("problem"), dict):
+        check_problem(body["problem"], limits, where="problem")
     problem = parse_problem(
         body.get("problem"),  # type: ignore[arg-type]
         max_obstacles=ctx.settings.max_obstacles,
@@ -154,7 +160,7 @@ def submit_job(
     ctx.policies.check_quota(
         tenant, estimated_policy_bytes(params), ctx.settings.policy_quota_bytes
     )
-    ref = reference if reference is not None else reference_path_result(problem)
+    ref = reference if reference is not None else reference_path_result(problem, limits=limits)
     if not ref.feasible or ref.reference_path is None:
         raise InfeasibleGoal(
             ref.to_dict().get("message")

@@ -57,6 +57,7 @@ def submit(
         body=data,
         idempotency_key=idempotency_key,
         max_active=settings.max_active_jobs_per_tenant,
+        limits=settings.planning_limits(),
     )
     view = with_job_links(view)
     response.headers["Location"] = view["links"]["self"]

@@ -8,6 +8,7 @@ layers of 1,024, one tenant filling the store with policies.
 from __future__ import annotations
 
 import time
+import uuid
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +19,7 @@ from service_helpers import TINY_PROBLEM, tiny_training, wait_for
 from services.errors import QuotaExceeded
 from services.jobs import estimated_policy_bytes
 from tcfpp_core.learning.params import DQNParams
+from tcfpp_core.maps import load_map_dict
 
 pytestmark = pytest.mark.service
 
@@ -224,3 +226,28 @@ def test_a_small_budget_with_the_default_learning_starts_is_accepted(client: Any
     assert r.json()["training"]["learning_starts"] == 5000
     assert r.json()["training"]["preset"] == "table1"
     assert client.delete(f"/v1/training-jobs/{r.json()['id']}").status_code == 200
+
+
+def test_a_submitted_problem_is_held_to_the_planning_limits_before_any_job_exists(
+    make_client: Any,
+) -> None:
+    # The reference path is planned at submission: the problem's size is checked first,
+    # and the search gets the service's deadline, as a reference-path request does.
+    body = {"problem": load_map_dict("dots-1"), "training": tiny_training(1000)}
+    for settings, slug, field, limit in (
+        (
+            {"max_total_vertices": 20},
+            "limit-exceeded",
+            "problem.map.obstacles",
+            "max_total_vertices",
+        ),
+        ({"plan_deadline_s": 1e-9}, "too-complex", None, "deadline_s"),
+    ):
+        key = f"limits-{uuid.uuid4().hex}"  # a tenant of its own: its job list starts empty
+        client, auth = make_client(api_keys=key, **settings), {"Authorization": f"Bearer {key}"}
+        r = client.post("/v1/training-jobs", json=body, headers=auth)
+        assert r.status_code == 422, (settings, r.text)
+        assert r.json()["type"] == f"urn:tcfpp:problem:{slug}", r.text
+        err = r.json()["errors"][0]
+        assert err["limit"] == limit and (field is None or err["field"] == field), r.text
+        assert client.get("/v1/training-jobs", headers=auth).json()["items"] == []
