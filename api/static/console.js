@@ -73,8 +73,11 @@ function setProblem(p) {
   const { width, height } = p.map;
   const [ox, oy, yaw] = p.map.frame?.origin || [0, 0, 0];
   const c = Math.cos(yaw), s = Math.sin(yaw);
-  const corners = [[0, 0], [width, 0], [width, height], [0, height]].map(
-    ([x, y]) => [ox + c * x - s * y, oy + s * x + c * y]);
+  // The view fits the free space's outer wall when the map has one (a SLAM map's free
+  // space is often a small part of its grid), else the whole grid.
+  const wall = p.map.boundary?.vertices || p.map.boundary;
+  const outline = Array.isArray(wall) && wall.length > 2 ? wall : [[0, 0], [width, 0], [width, height], [0, height]];
+  const corners = outline.map(([x, y]) => [ox + c * x - s * y, oy + s * x + c * y]);
   const xs = corners.map((q) => q[0]), ys = corners.map((q) => q[1]);
   state.bounds = [Math.min(...xs), Math.min(...ys), Math.max(...xs), Math.max(...ys)];
   const [x0, y0, x1, y1] = state.bounds;
@@ -302,12 +305,17 @@ async function selectMap(name) {
 }
 
 // A first problem on a stored map, for the operator to edit: start, goal and cable base on
-// the grid's middle row, a small robot (0.15 m, a TurtleBot's size), and a cable as long as
-// the map's diagonal; positions in the map's frame, as the API takes them.
+// the middle row of the free space's outer wall (else of the grid), a small robot (0.15 m,
+// a TurtleBot's size), and a cable as long as the map's diagonal; positions in the map's
+// frame, as the API takes them.
 function problemOn(map) {
   const [ox, oy, yaw] = map.frame?.origin || [0, 0, 0];
+  const wall = map.boundary?.vertices || map.boundary;
+  const box = Array.isArray(wall) && wall.length > 2 ? wall : [[0, 0], [map.width, map.height]];
+  const [x0, x1] = [Math.min(...box.map((q) => q[0])), Math.max(...box.map((q) => q[0]))];
+  const [y0, y1] = [Math.min(...box.map((q) => q[1])), Math.max(...box.map((q) => q[1]))];
   const at = (fx, fy) => {
-    const x = fx * map.width, y = fy * map.height;
+    const x = x0 + fx * (x1 - x0), y = y0 + fy * (y1 - y0);
     return [ox + Math.cos(yaw) * x - Math.sin(yaw) * y, oy + Math.sin(yaw) * x + Math.cos(yaw) * y];
   };
   const [sx, sy] = at(0.35, 0.5), [gx, gy] = at(0.65, 0.5);

@@ -5,7 +5,8 @@ Playwright with that executable; ``./dev test`` installs it when missing. Every 
 a host other than the service is aborted and recorded, so the console must work offline.
 The expected answers come from the API itself (called with httpx), not from the page.
 
-The screenshot is saved to ``tests/artifacts/console.png`` (``docs/img/console.png`` is a
+The screenshot is saved to ``tests/artifacts/console.png`` (and the stored-map one to
+``console-stored-map.png``; ``docs/img/console.png`` is a
 copy of it).
 """
 
@@ -391,6 +392,9 @@ def test_console_plans_on_a_stored_slam_map_in_its_own_frame(
         }"""
     )
     assert m == pytest.approx([c, s, -s, c, 3.0, -2.0], abs=1e-6)
+    # the view fits the free space's outer wall (a few metres), not the 20 m grid
+    view_w = float(page.locator("#map").get_attribute("viewBox").split()[2])
+    assert 2.0 < view_w < 8.0, view_w
 
     for tool, (x, y) in (("goal", (0.55, 0.55)), ("base", (-1.6, -1.6)), ("start", (-1.6, -0.55))):
         seq = page.evaluate("window.tcfppConsole.planSeq")
@@ -414,4 +418,6 @@ def test_console_plans_on_a_stored_slam_map_in_its_own_frame(
     for got, want in zip(drawn, ref["reference_path"], strict=True):
         assert tuple(map(float, got.split(","))) == pytest.approx(tuple(want), abs=1e-9)
     assert math.dist(ref["reference_path"][-1], goal) < 1e-6  # in the map frame
+    ARTIFACTS.mkdir(exist_ok=True)
+    page.screenshot(path=str(ARTIFACTS / "console-stored-map.png"), full_page=True)
     assert blocked == []
