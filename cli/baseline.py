@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     out: dict[str, object] = {
         "method": args.method,
         "h_signature": sig,
-        "path": [list(fr.to_map(p)) for p in path],
+        "path": fr.path_to_map(path),
         "length": path_length(path),
     }
     if not args.no_metrics:

@@ -210,6 +210,10 @@ class Frame:
         c, s = math.cos(self.yaw), math.sin(self.yaw)
         return (self.x + c * p[0] - s * p[1], self.y + s * p[0] + c * p[1])
 
+    def path_to_map(self, path: Sequence[Point]) -> list[list[float]]:
+        """Grid-frame points in the map frame, as JSON lists."""
+        return [list(self.to_map(p)) for p in path]
+
     def to_grid(self, p: Point) -> Point:
         """A map-frame point in the grid frame."""
         if self.is_identity:

@@ -312,9 +312,7 @@ def _ended(termination: str) -> str:
 
 def _points(path: Polyline, frame: Frame | None) -> list[list[float]]:
     """A grid-frame path in ``frame``'s map frame (``None``: as it is)."""
-    if frame is None:
-        return [list(p) for p in path]
-    return [list(frame.to_map(p)) for p in path]
+    return [list(p) for p in path] if frame is None else frame.path_to_map(path)
 
 
 def _metrics_view(m: Metrics, frame: Frame | None = None) -> dict[str, Any]:

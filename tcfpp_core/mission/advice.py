@@ -125,7 +125,7 @@ class Advice:
             "unwound": list(self.unwound),
             "via_cable_h_signature": hs(self.via_cable_h_signature),
             "via_required_length": self.via_required_length,
-            "via_path": [list(fr.to_map(p)) for p in self.via_path],
+            "via_path": fr.path_to_map(self.via_path),
             "then_h_signature": hs(self.then_h_signature),
             "then_required_length": self.then_required_length,
             "point": pt(self.point),

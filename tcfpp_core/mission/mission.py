@@ -149,7 +149,7 @@ class Leg:
             "end_state": self.reports[-1].state if self.reports else None,
             "driven_by": self.reports[-1].source if self.reports else None,
             "plan": None if self.plan is None else dict(self.plan),
-            "guide": [list(fr.to_map(p)) for p in self.guide],
+            "guide": fr.path_to_map(self.guide),
             "reports": [r.to_dict(fr) for r in self.reports],
         }
 
@@ -191,15 +191,14 @@ class Mission:
         grid frame; :func:`mission_from_dict` gives it back), or with their points in
         ``frame``'s map frame (``self.map.frame``: as the mission is shown). The plans
         are kept as they were answered, in the map frame."""
-        fr = frame
         out = {
             "format": MISSION_FORMAT,
             "problem": dict(self.problem),
             "planner": _planner_dict(self.planner),
-            "states": [s.to_dict(fr) for s in self.states],
-            "legs": [leg.to_dict(fr) for leg in self.legs],
+            "states": [s.to_dict(frame) for s in self.states],
+            "legs": [leg.to_dict(frame) for leg in self.legs],
         }
-        if fr is not None:
+        if frame is not None:
             out["frame"] = "map"  # shown, not stored: mission_from_dict refuses it
         return out
 

@@ -95,7 +95,7 @@ class LegPlan:
                 None if self.requested_h_signature is None else list(self.requested_h_signature)
             ),
             **{k: v for k, v in ref.items() if k != "feasible"},
-            "guide": None if self.guide is None else [list(fr.to_map(p)) for p in self.guide],
+            "guide": None if self.guide is None else fr.path_to_map(self.guide),
             "advice": None if self.advice is None else self.advice.to_dict(fr),
         }
 

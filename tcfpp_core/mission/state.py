@@ -136,7 +136,7 @@ class CableState:
             "cable": {
                 "base": list(fr.to_map(self.base)),
                 "length": self.length,
-                "nodes": [list(fr.to_map(p)) for p in self.nodes],
+                "nodes": fr.path_to_map(self.nodes),
                 "h_signature": list(self.h_signature),
                 "taut_length": self.taut_length,
                 "taut_exact": self.taut_exact,
