@@ -9,9 +9,8 @@ from fastapi import Request, Response
 from starlette.concurrency import run_in_threadpool
 
 from services import maps
-from services.compute import ComputePool, Lane, RateLimiter
+from services.compute import Compute, ComputePool, Lane, RateLimiter
 from services.context import ServiceContext
-from services.missions import Compute
 
 __all__ = ["planning_lanes", "resolve_map_id", "run_bytes", "run_json"]
 
@@ -51,7 +50,7 @@ async def run_json(
 
 
 def planning_lanes(request: Request, tenant: str) -> Compute:
-    """A use case's ``compute`` (:data:`services.missions.Compute`): ``fn(*args)`` in this
+    """A use case's ``compute`` (:data:`services.compute.Compute`): ``fn(*args)`` in this
     API process's light or heavy lane for ``tenant``, after one token of its rate limit,
     and cancelled (its process killed) if the client disconnects meanwhile."""
     limiter: RateLimiter = request.app.state.rate_limiter

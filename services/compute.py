@@ -43,9 +43,15 @@ from typing import Any, Literal
 from services.errors import Overloaded, RateLimited, Unavailable
 from tcfpp_core.exceptions import TooComplex
 
-__all__ = ["ComputePool", "Lane", "LaneConfig", "RateLimiter"]
+__all__ = ["Compute", "ComputePool", "Lane", "LaneConfig", "RateLimiter"]
 
 Lane = Literal["light", "heavy"]
+
+Compute = Callable[..., Awaitable[Any]]
+"""``await compute(light, fn, *args)``: ``fn(*args)`` run for a request, in the light lane
+if ``light`` else the heavy one (the API passes its :class:`ComputePool`'s lanes); ``fn``
+is a module-level function of picklable arguments. A use case that plans takes one, so
+its CPU work runs where the caller decides, never on the thread that answers requests."""
 
 _POLL_S = 0.2
 """How often a waiting request looks whether its client is still there [s]."""

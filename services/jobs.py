@@ -5,6 +5,7 @@ The worker's side, running a job, is :mod:`services.training`.
 
 from __future__ import annotations
 
+import asyncio
 import base64
 import binascii
 import hashlib
@@ -13,13 +14,14 @@ import re
 from datetime import UTC, datetime
 from typing import Any
 
+from services.compute import Compute
 from services.context import ServiceContext
 from services.dispatch import Dispatcher
 from services.errors import IdempotencyMismatch, Unavailable
 from services.job_store import JOB_STATES, JobRecord
-from services.limits import PlanningLimits, check_problem
+from services.limits import PlanningLimits, check_problem, is_light
 from services.planning import parse_problem, reference_path_result
-from tcfpp_core.exceptions import InfeasibleGoal, InvalidOption
+from tcfpp_core.exceptions import InfeasibleGoal, InvalidOption, InvalidProblem
 from tcfpp_core.learning.params import DQNParams
 from tcfpp_core.learning.presets import DEFAULT_PRESET, preset_params
 
@@ -33,6 +35,7 @@ __all__ = [
     "job_view",
     "list_jobs",
     "submit_job",
+    "submit_planned",
     "validate_training",
 ]
 
@@ -110,6 +113,94 @@ def estimated_policy_bytes(params: DQNParams) -> int:
     return 16 * params.q_network_parameters() + 64 * 1024
 
 
+def _replay(
+    ctx: ServiceContext, tenant: str, fingerprint: str, key_hash: str | None
+) -> dict[str, Any] | None:
+    """The job an Idempotency-Key already names (``None``: a new request); a replay needs
+    no planning.
+
+    Raises:
+        IdempotencyMismatch: the key was used with another body.
+    """
+    if key_hash is None:
+        return None
+    existing = ctx.jobs.idempotency_lookup(tenant, key_hash)
+    if not existing:
+        return None
+    stored_hash, job_id = existing
+    if stored_hash != fingerprint:
+        raise IdempotencyMismatch(
+            "this Idempotency-Key was already used with a different request body",
+            "Idempotency-Key",
+        )
+    return job_view(ctx.jobs.get(job_id, tenant))
+
+
+def _check_training(
+    ctx: ServiceContext, tenant: str, body: dict[str, Any]
+) -> tuple[DQNParams, int]:
+    """:func:`validate_training` of the body, and the tenant's policy quota for its
+    network."""
+    params, seed = validate_training(ctx, dict(body.get("training") or {}))
+    ctx.policies.check_quota(
+        tenant, estimated_policy_bytes(params), ctx.settings.policy_quota_bytes
+    )
+    return params, seed
+
+
+def _reference_task(data: dict[str, Any], max_obstacles: int, limits: PlanningLimits) -> Any:
+    """The submitted problem's ``ReferencePathResult``, its search held to ``limits``: what
+    a planning lane's process runs for a submission."""
+    problem = parse_problem(data, max_obstacles=max_obstacles, where="problem")
+    return reference_path_result(problem, limits=limits)
+
+
+async def submit_planned(
+    ctx: ServiceContext,
+    dispatcher: Dispatcher,
+    *,
+    tenant: str,
+    body: dict[str, Any],
+    idempotency_key: str | None,
+    max_active: int,
+    limits: PlanningLimits,
+    compute: Compute,
+) -> tuple[dict[str, Any], bool]:
+    """``POST /v1/training-jobs``: :func:`submit_job`, its reference path planned through
+    ``compute`` (the API's planning lanes: a worker process with the lanes' kill timeout,
+    not the process that answers requests).
+
+    What is cheap comes first, so a refused request plans nothing: an Idempotency-Key
+    replay, the problem's size against ``limits`` and the training options and quota. The
+    Redis reads and the job's creation run in a thread, off the event loop.
+
+    Returns and raises as :func:`submit_job`; besides, ``TooComplex`` (the search's
+    deadline or memory budget, or the lane's kill timeout) and the lanes' ``Overloaded``
+    and ``RateLimited``.
+    """
+    key_hash = _key_hash(idempotency_key) if idempotency_key else None
+    replayed = await asyncio.to_thread(_replay, ctx, tenant, body_hash(body), key_hash)
+    if replayed is not None:
+        return replayed, False
+    problem = body.get("problem")
+    if not isinstance(problem, dict):
+        raise InvalidProblem("must be an object", "problem")
+    check_problem(problem, limits, where="problem")
+    await asyncio.to_thread(_check_training, ctx, tenant, body)
+    light = is_light(problem, limits)
+    ref = await compute(light, _reference_task, problem, ctx.settings.max_obstacles, limits)
+    return await asyncio.to_thread(
+        submit_job,
+        ctx,
+        dispatcher,
+        tenant=tenant,
+        body=body,
+        idempotency_key=idempotency_key,
+        max_active=max_active,
+        reference=ref,
+    )
+
+
 def submit_job(
     ctx: ServiceContext,
     dispatcher: Dispatcher,
@@ -138,17 +229,9 @@ def submit_job(
     """
     fingerprint = body_hash(body)
     key_hash = _key_hash(idempotency_key) if idempotency_key else None
-    if key_hash is not None:
-        # Fast path for a replay: no need to plan again.
-        existing = ctx.jobs.idempotency_lookup(tenant, key_hash)
-        if existing:
-            stored_hash, job_id = existing
-            if stored_hash != fingerprint:
-                raise IdempotencyMismatch(
-                    "this Idempotency-Key was already used with a different request body",
-                    "Idempotency-Key",
-                )
-            return job_view(ctx.jobs.get(job_id, tenant)), False
+    replayed = _replay(ctx, tenant, fingerprint, key_hash)
+    if replayed is not None:
+        return replayed, False
     if limits is not None and isinstance(body.get("problem"), dict):
         check_problem(body["problem"], limits, where="problem")
     problem = parse_problem(
@@ -156,10 +239,7 @@ def submit_job(
         max_obstacles=ctx.settings.max_obstacles,
         where="problem",
     )
-    params, seed = validate_training(ctx, dict(body.get("training") or {}))
-    ctx.policies.check_quota(
-        tenant, estimated_policy_bytes(params), ctx.settings.policy_quota_bytes
-    )
+    params, seed = _check_training(ctx, tenant, body)
     ref = reference if reference is not None else reference_path_result(problem, limits=limits)
     if not ref.feasible or ref.reference_path is None:
         raise InfeasibleGoal(

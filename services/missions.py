@@ -29,11 +29,12 @@ from __future__ import annotations
 import asyncio
 import dataclasses
 import random
-from collections.abc import Awaitable, Callable
+from collections.abc import Callable
 from datetime import UTC, datetime
 from typing import Any
 
 from services import limits
+from services.compute import Compute
 from services.context import ServiceContext
 from services.dispatch import Dispatcher
 from services.errors import Conflict, ServiceError
@@ -66,11 +67,6 @@ __all__ = [
 
 MAX_ATTEMPTS = 8
 """Writes of one request that may lose the compare-and-set before it gives up."""
-
-Compute = Callable[..., Awaitable[Any]]
-"""``await compute(light, fn, *args)``: ``fn(*args)`` run for the request, in the light
-lane if ``light`` else the heavy one (the API's :class:`~services.compute.ComputePool`);
-``fn`` is a module-level function of picklable arguments."""
 
 
 def resolve_mission_map(ctx: ServiceContext, tenant: str, body: dict[str, Any]) -> dict[str, Any]:

@@ -9,11 +9,12 @@ from typing import Annotated, Any, Literal
 from fastapi import APIRouter, Depends, Header, Path, Query, Request, Response
 from sse_starlette import EventSourceResponse, ServerSentEvent
 
+from api.compute import planning_lanes, resolve_map_id
 from api.deps import Ctx, Dispatch, Settings, Tenant, require_json
 from api.links import with_job_links
 from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
 from api.schemas import TrainingJobIn, TrainingJobList, TrainingJobOut
-from services import jobs, maps, pictures
+from services import jobs, pictures
 from services.job_events import JobEvent, async_redis, job_events
 from services.keys import Keys
 
@@ -32,8 +33,9 @@ JobId = Annotated[str, Path(description="the job's id (job_<32 hex>)")]
     operation_id="submit_training_job",
     summary="Submit a training job",
 )
-def submit(
+async def submit(
     body: TrainingJobIn,
+    request: Request,
     response: Response,
     ctx: Ctx,
     dispatcher: Dispatch,
@@ -47,10 +49,12 @@ def submit(
         ),
     ] = None,
 ) -> dict[str, Any]:
-    """202 and the queued job; the same ``Idempotency-Key`` and body return the same job."""
+    """202 and the queued job; the same ``Idempotency-Key`` and body return the same job.
+    The job's reference path is planned first, in a planning lane, as
+    ``POST /v1/reference-paths`` plans it; a goal the cable cannot reach is refused."""
     data = body.to_core()
-    data["problem"] = maps.resolve_map_id(ctx, tenant=tenant, problem=data["problem"])
-    view, created = jobs.submit_job(
+    data["problem"] = await resolve_map_id(ctx, tenant, data["problem"])
+    view, created = await jobs.submit_planned(
         ctx,
         dispatcher,
         tenant=tenant,
@@ -58,6 +62,7 @@ def submit(
         idempotency_key=idempotency_key,
         max_active=settings.max_active_jobs_per_tenant,
         limits=settings.planning_limits(),
+        compute=planning_lanes(request, tenant),
     )
     view = with_job_links(view)
     response.headers["Location"] = view["links"]["self"]

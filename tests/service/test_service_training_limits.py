@@ -20,6 +20,7 @@ from services.errors import QuotaExceeded
 from services.jobs import estimated_policy_bytes
 from tcfpp_core.learning.params import DQNParams
 from tcfpp_core.maps import load_map_dict
+from tools.attacks import many_squares
 
 pytestmark = pytest.mark.service
 
@@ -231,20 +232,25 @@ def test_a_small_budget_with_the_default_learning_starts_is_accepted(client: Any
 def test_a_submitted_problem_is_held_to_the_planning_limits_before_any_job_exists(
     make_client: Any,
 ) -> None:
-    # The reference path is planned at submission: the problem's size is checked first,
-    # and the search gets the service's deadline, as a reference-path request does.
-    body = {"problem": load_map_dict("dots-1"), "training": tiny_training(1000)}
-    for settings, slug, field, limit in (
+    # The reference path is planned at submission, in a planning lane's process: the
+    # problem's size is checked first, the search gets the service's deadline, and past
+    # the lane's kill timeout the process is stopped, as for a reference-path request.
+    dots = load_map_dict("dots-1")
+    squares = many_squares(200)  # within the limits, but its search takes about 2 s
+    for problem, settings, slug, field, limit in (
         (
+            dots,
             {"max_total_vertices": 20},
             "limit-exceeded",
             "problem.map.obstacles",
             "max_total_vertices",
         ),
-        ({"plan_deadline_s": 1e-9}, "too-complex", None, "deadline_s"),
+        (dots, {"plan_deadline_s": 1e-9}, "too-complex", None, "deadline_s"),
+        (squares, {"task_timeout_s": 0.3}, "too-complex", None, "task_timeout_s"),
     ):
         key = f"limits-{uuid.uuid4().hex}"  # a tenant of its own: its job list starts empty
         client, auth = make_client(api_keys=key, **settings), {"Authorization": f"Bearer {key}"}
+        body = {"problem": problem, "training": tiny_training(1000)}
         r = client.post("/v1/training-jobs", json=body, headers=auth)
         assert r.status_code == 422, (settings, r.text)
         assert r.json()["type"] == f"urn:tcfpp:problem:{slug}", r.text
