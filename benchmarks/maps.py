@@ -157,7 +157,7 @@ def bench_bundled(repeats: int, reference_ms: float) -> None:
 
 
 def draw_sandbox(out: Path) -> None:
-    """The imported sandbox (grid frame), its reference path and guide to one goal."""
+    """The imported sandbox (in its map frame), its reference path and guide to one goal."""
     from tcfpp_core.viz.render import RenderOptions, render_png
 
     text, image = _read(SANDBOX)
@@ -171,7 +171,7 @@ def draw_sandbox(out: Path) -> None:
         path=result.reference_path,
         paths=[("guide", result.guide)],
         options=RenderOptions(
-            title="tb3_sandbox imported (grid frame: map frame + (10, 10) m); r = 0.15 m, "
+            title="tb3_sandbox imported (map frame, origin (-10, -10) m); r = 0.15 m, "
             "clearance 0.1 m",
             width=900,
             height=900,

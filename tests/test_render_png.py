@@ -180,3 +180,58 @@ def test_compared_paths_get_their_own_colours(tmp_path: Path) -> None:
     # the cable base is tab:green too; the 16 m second path adds many more
     assert count_colour(pixels(two), green) > count_colour(pixels(one), green) + 500
     assert count_colour(pixels(two), RED) > 500
+
+
+def test_a_shifted_and_turned_map_is_drawn_in_its_own_frame() -> None:
+    # A SLAM map's grid frame lies shifted and turned in the map frame; every answer gives
+    # map coordinates, so the picture's axes must read them too.
+    import dataclasses
+    import math
+
+    from tcfpp_core.problem import Frame
+    from tcfpp_core.viz.render import RenderOptions as Opts
+    from tcfpp_core.viz.render import _frame_world, _new_figure
+
+    wmap = load_problem("dots-1").map
+    frame = Frame(x=3.0, y=-2.0, yaw=0.6)
+    turned = dataclasses.replace(wmap, frame=frame)
+    fig, ax = _new_figure(Opts(400, 400))
+    (line,) = ax.plot([1.0, 9.0], [1.0, 9.0], "-o")  # grid-frame points
+    text = ax.text(5.0, 5.0, "id")
+    note = ax.annotate("leg", (9.0, 1.0), xytext=(4, 4), textcoords="offset points")
+    _frame_world(ax, turned, "t", 9.0)
+    fig.canvas.draw()
+
+    def shown(artist_transform: object, p: tuple[float, float]) -> np.ndarray:
+        return np.asarray(artist_transform.transform([p]))[0]  # type: ignore[attr-defined]
+
+    for p in [(1.0, 1.0), (9.0, 9.0)]:
+        # the grid point is drawn where its map-frame coordinates are on the axes
+        assert np.allclose(shown(line.get_transform(), p), shown(ax.transData, frame.to_map(p)))
+    assert np.allclose(
+        shown(text.get_transform(), (5.0, 5.0)), shown(ax.transData, frame.to_map((5.0, 5.0)))
+    )
+    assert np.allclose(
+        note.get_window_extent().p0,
+        shown(ax.transData, frame.to_map((9.0, 1.0))) + np.asarray([4, 4]) * fig.dpi / 72,
+        atol=5.0,  # the extent starts at the text's descent, below its anchor
+    )
+    # the view holds the world box's four corners in the map frame, and little more
+    corners = [
+        frame.to_map(c)
+        for c in [(0, 0), (wmap.width, 0), (0, wmap.height), (wmap.width, wmap.height)]
+    ]
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    xs, ys = [c[0] for c in corners], [c[1] for c in corners]
+    assert x0 < min(xs) and max(xs) < x1 and y0 < min(ys) and max(ys) < y1
+    assert x1 - x0 < 1.1 * (max(xs) - min(xs)) or y1 - y0 < 1.1 * (max(ys) - min(ys))
+    assert ax.get_xlabel() == "x [m] (frame map)"
+    # an identity frame draws as before: plain data coordinates
+    _, ax2 = _new_figure(Opts(400, 400))
+    (plain,) = ax2.plot([1.0], [1.0], "o")
+    _frame_world(ax2, wmap, "p", 9.0)
+    assert plain.get_transform() is ax2.transData
+    assert (ax2.get_xlabel(), math.isclose(ax2.get_xlim()[0], -0.02 * wmap.width)) == (
+        "x [m]",
+        True,
+    )

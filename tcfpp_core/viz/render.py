@@ -538,19 +538,50 @@ def _frame_axes(ax: Axes, problem: Problem, title: str | None, fs: float) -> Non
 
 def _frame_world(ax: Axes, wmap: WorldMap, title: str, fs: float) -> None:
     """Limits (the map, or its free-space boundary if any, with a 2 % border), equal
-    aspect, labels [m], grid and title."""
-    x0, y0, x1, y1 = 0.0, 0.0, wmap.width, wmap.height
+    aspect, labels [m], grid and title, in the map's own frame: everything is drawn in
+    the grid frame, and on a map whose grid frame is shifted or turned in the map frame
+    (a SLAM map's ``origin``) the drawing is placed there (:func:`_place_in_map_frame`),
+    so the axes read map coordinates, as every answer gives them."""
+    frame = wmap.frame
     if wmap.boundary_shape is not None:
-        x0, y0, x1, y1 = wmap.boundary_shape.bounds
+        outline: Sequence[Point] = list(wmap.boundary_shape.exterior.coords)
+    else:
+        outline = [(0.0, 0.0), (wmap.width, 0.0), (wmap.width, wmap.height), (0.0, wmap.height)]
+    if not frame.is_identity:
+        _place_in_map_frame(ax, frame)
+        outline = [frame.to_map(p) for p in outline]
+    xs, ys = [p[0] for p in outline], [p[1] for p in outline]
+    x0, y0, x1, y1 = min(xs), min(ys), max(xs), max(ys)
     dx, dy = 0.02 * (x1 - x0), 0.02 * (y1 - y0)
     ax.set_xlim(x0 - dx, x1 + dx)
     ax.set_ylim(y0 - dy, y1 + dy)
     ax.set_aspect("equal")
-    ax.set_xlabel("x [m]", fontsize=fs)
-    ax.set_ylabel("y [m]", fontsize=fs)
+    unit = "[m]" if frame.is_identity else f"[m] (frame {frame.frame_id})"
+    ax.set_xlabel(f"x {unit}", fontsize=fs)
+    ax.set_ylabel(f"y {unit}", fontsize=fs)
     ax.tick_params(labelsize=fs * 0.9)
     ax.grid(alpha=0.2)
     ax.set_title(title, fontsize=fs * 1.1)
+
+
+def _place_in_map_frame(ax: Axes, frame: Frame) -> None:
+    """Move every line, patch and text already on ``ax`` (drawn in grid coordinates) to
+    the map frame: their data transform becomes ``frame``'s grid-to-map rigid motion
+    followed by the axes' own. A rigid motion keeps circles round and lengths, so the
+    robot discs and the cable are drawn true; the rays stay along the grid's +y axis,
+    which is where the h-signature's rays are."""
+    from matplotlib.text import Annotation
+    from matplotlib.transforms import Affine2D
+
+    to_map = Affine2D().rotate(frame.yaw).translate(frame.x, frame.y) + ax.transData
+    for artist in (*ax.lines, *ax.patches):
+        artist.set_transform(to_map)
+    for text in ax.texts:
+        if isinstance(text, Annotation):  # placed by its anchor's coordinates
+            if text.xycoords == "data":
+                text.xycoords = to_map
+        else:
+            text.set_transform(to_map)
 
 
 def _legend_and_save(
