@@ -8,22 +8,35 @@ what it cannot know:
   declared per status with :func:`problem_responses`, in place of FastAPI's own 422;
 * request and response examples are bundled maps (``dots-1``, ``dots-1-s2``) and the
   answers this server computes for them, when the document is first asked for;
-* ``method=yen`` is advertised only where the server accepts it (``TCFPP_ALLOW_YEN``).
+* ``method=yen`` is advertised only where the server accepts it (``TCFPP_ALLOW_YEN``);
+* an event stream's events are typed (:func:`event_stream_content`): OpenAPI 3.1 has no
+  keyword for the items of a stream (3.2's ``itemSchema``), so the ``text/event-stream``
+  schema describes *one event*, as the OpenAPI media-type registry models a Server-Sent
+  Event (an object of its fields, the reading schemathesis and 3.2 tools share), with
+  one variant per event name and its ``data`` the JSON of a component schema.
 """
 
 from __future__ import annotations
 
 import copy
+from collections.abc import Mapping
 from typing import Any
 
 from fastapi import FastAPI
 from fastapi.openapi.utils import get_openapi
 from fastapi.routing import APIRoute
+from pydantic import BaseModel
 
 from api.errors import PROBLEM_JSON
 from api.responses import ProblemDetails
 
-__all__ = ["ERROR_STATUSES", "install_openapi", "operation_id", "problem_responses"]
+__all__ = [
+    "ERROR_STATUSES",
+    "event_stream_content",
+    "install_openapi",
+    "operation_id",
+    "problem_responses",
+]
 
 ERROR_STATUSES: dict[int, str] = {
     400: "Malformed JSON body.",
@@ -77,6 +90,56 @@ def problem_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
         s: {"model": ProblemDetails, "description": ERROR_STATUSES[s]}
         for s in (statuses or tuple(ERROR_STATUSES))
     }
+
+
+_STREAMED: dict[str, type[BaseModel]] = {}
+"""The models an event stream's data refers to (:func:`event_stream_content`), by
+component name; the document gets those no route's body or answer brought in."""
+
+
+def event_stream_content(
+    events: Mapping[str, type[BaseModel]], *, description: str, example: str
+) -> dict[str, Any]:
+    """The ``text/event-stream`` content of a route's answer whose events are ``events``
+    (event name -> the model of its JSON ``data``): one event is an object with ``event``
+    (the name), ``id`` and ``data`` (a string of JSON: ``contentMediaType`` and
+    ``contentSchema``, the model's component)."""
+    variants = []
+    for name, model in events.items():
+        _STREAMED[model.__name__] = model
+        variants.append(
+            {
+                "type": "object",
+                "title": f"{name} event",
+                "required": ["event", "data"],
+                "properties": {
+                    "event": {"const": name},
+                    "id": {"type": "string", "description": "the event's number in its stream"},
+                    "data": {
+                        "type": "string",
+                        "contentMediaType": "application/json",
+                        "contentSchema": {"$ref": f"#/components/schemas/{model.__name__}"},
+                    },
+                },
+            }
+        )
+    schema = {"description": description, "oneOf": variants}
+    return {"text/event-stream": {"schema": schema, "example": example}}
+
+
+def _streamed_models(doc: dict[str, Any]) -> None:
+    """Add the event streams' data models (and the models they name) that are not in the
+    document's components yet."""
+    schemas = doc.setdefault("components", {}).setdefault("schemas", {})
+    for name, model in _STREAMED.items():
+        if name in schemas:
+            continue
+        schema = model.model_json_schema(
+            ref_template="#/components/schemas/{model}", mode="serialization"
+        )
+        for sub, body in schema.pop("$defs", {}).items():
+            schemas.setdefault(sub, body)
+        schemas[name] = schema
 
 
 def operation_id(route: APIRoute) -> str:
@@ -193,6 +256,7 @@ def install_openapi(app: FastAPI, *, allow_yen: bool) -> None:
         )
         doc = copy.deepcopy(doc)
         _problem_json(doc)
+        _streamed_models(doc)
         if not allow_yen:
             _no_yen(doc)
         _add_examples(doc, _examples())

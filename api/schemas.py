@@ -20,11 +20,14 @@ from api.responses import (
 )
 
 __all__ = [
+    "JOB_EVENTS",
     "AdviceOut",
     "CableIn",
     "CableStateOut",
     "EvaluationIn",
     "HistoryRowOut",
+    "JobGoneEventOut",
+    "JobStateEventOut",
     "LegAnswerOut",
     "LegIn",
     "LegJobOut",
@@ -441,6 +444,34 @@ class TrainingJobOut(_Out):
     links: dict[str, str] = Field(
         description="self; once succeeded: policy and policy_download (URL paths)"
     )
+
+
+class JobStateEventOut(_Out):
+    """The data of a ``state`` event: the job's state, sent on every change of it."""
+
+    id: str = Field(description="the job's id (job_<32 hex>)")
+    status: Literal["queued", "running", "succeeded", "failed", "cancelled"] = Field(
+        description="its new state"
+    )
+    attempts: int = Field(description="attempts begun")
+    cancel_requested: bool = Field(description="a cancel was asked for")
+
+
+class JobGoneEventOut(_Out):
+    """The data of a ``gone`` event: the job's record expired; the stream ends."""
+
+    id: str = Field(description="the job's id")
+    detail: str = Field(description="what happened")
+
+
+JOB_EVENTS: dict[str, type[BaseModel]] = {
+    "state": JobStateEventOut,
+    "progress": TrainingProgressOut,
+    "result": TrainingJobOut,
+    "gone": JobGoneEventOut,
+}
+"""The events of ``GET /v1/training-jobs/{id}/events``, by name, and the model of each
+one's JSON ``data``."""
 
 
 class TrainingJobList(_Out):

@@ -271,8 +271,12 @@ def test_every_response_is_typed(openapi: dict[str, Any]) -> None:
                         media == "text/plain"
                     )
                     continue
-                if media == "text/event-stream":  # a stream of events, each described
-                    assert body["schema"]["type"] == "string" and body["schema"]["description"]
+                if media == "text/event-stream":  # a stream of events, each one typed
+                    for event in body["schema"]["oneOf"]:
+                        data = event["properties"]["data"]
+                        assert data["contentMediaType"] == "application/json", event
+                        if not _resolve(openapi, data["contentSchema"]).get("properties"):
+                            loose.append(f"{method} {path} {status} {media} {event['title']}")
                     continue
                 schema = body.get("schema", {})
                 if schema.get("type") == "array":

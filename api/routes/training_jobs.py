@@ -12,8 +12,9 @@ from sse_starlette import EventSourceResponse, ServerSentEvent
 from api.compute import planning_lanes, resolve_map_id
 from api.deps import Ctx, Dispatch, Settings, Tenant, require_json
 from api.links import with_job_links
+from api.openapi import event_stream_content
 from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
-from api.schemas import TrainingJobIn, TrainingJobList, TrainingJobOut
+from api.schemas import JOB_EVENTS, TrainingJobIn, TrainingJobList, TrainingJobOut
 from services import jobs, pictures
 from services.job_events import JobEvent, async_redis, job_events
 from services.keys import Keys
@@ -148,16 +149,12 @@ def _sse(ev: JobEvent, seq: int) -> ServerSentEvent:
     response_class=EventSourceResponse,
     responses={
         200: {
-            "content": {
-                "text/event-stream": {
-                    "schema": {
-                        "type": "string",
-                        "description": "Server-Sent Events: state, progress, result (or gone)",
-                    },
-                    "example": 'event: state\nid: 0\ndata: {"id": "job_...", '
-                    '"status": "running", "attempts": 1, "cancel_requested": false}\n\n',
-                }
-            },
+            "content": event_stream_content(
+                JOB_EVENTS,
+                description="Server-Sent Events: state, progress, then result (or gone)",
+                example='event: state\nid: 0\ndata: {"id": "job_...", '
+                '"status": "running", "attempts": 1, "cancel_requested": false}\n\n',
+            ),
             "description": "the event stream",
         }
     },

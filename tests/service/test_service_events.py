@@ -17,23 +17,31 @@ from service_helpers import TINY_PROBLEM, tiny_training, wait_for
 pytestmark = pytest.mark.service
 
 
-def _events(client: Any, job_id: str, **kw: Any) -> list[tuple[str, dict[str, Any]]]:
-    """The events of one stream, to its end, as ``(event, data)``."""
-    out: list[tuple[str, dict[str, Any]]] = []
+def _raw_events(client: Any, job_id: str, **kw: Any) -> list[dict[str, str]]:
+    """The events of one stream, to its end, as a client parses them: ``event``, ``id``
+    and ``data`` (its lines joined), comments dropped."""
+    out: list[dict[str, str]] = []
     with client.stream("GET", f"/v1/training-jobs/{job_id}/events", **kw) as r:
         assert r.status_code == 200, r.read()
         assert r.headers["content-type"].startswith("text/event-stream")
-        name, data = "message", []
+        fields: dict[str, str] = {}
+        data: list[str] = []
         for line in r.iter_lines():
             if line == "":
                 if data:
-                    out.append((name, json.loads("\n".join(data))))
-                name, data = "message", []
-            elif line.startswith("event:"):
-                name = line[6:].strip()
+                    out.append({"event": "message", **fields, "data": "\n".join(data)})
+                fields, data = {}, []
+            elif line.startswith(("event:", "id:")):
+                name, _, value = line.partition(":")
+                fields[name] = value.strip()
             elif line.startswith("data:"):
                 data.append(line[5:].strip())
     return out
+
+
+def _events(client: Any, job_id: str, **kw: Any) -> list[tuple[str, dict[str, Any]]]:
+    """The events of one stream, to its end, as ``(event, data)``."""
+    return [(e["event"], json.loads(e["data"])) for e in _raw_events(client, job_id, **kw)]
 
 
 def _submit(client: Any, steps: int, **kw: Any) -> dict[str, Any]:
@@ -70,6 +78,36 @@ def test_events_carry_states_and_progress_and_end_with_the_result(client: Any, w
     again = _events(client, job["id"])
     assert [n for n, _ in again] == ["state", "progress", "result"]
     assert again[-1][1]["result"] == stored["result"]
+
+
+def test_every_event_is_one_the_openapi_document_describes(client: Any, worker: Any) -> None:
+    # A client generated from /openapi.json reads the stream by it: each event must be
+    # one of the documented variants, and its data valid against the variant's schema.
+    import jsonschema_rs
+
+    doc = client.get("/openapi.json").json()
+    responses = doc["paths"]["/v1/training-jobs/{job_id}/events"]["get"]["responses"]
+    schema = responses["200"]["content"]["text/event-stream"]["schema"]
+    variants = {v["properties"]["event"]["const"]: v for v in schema["oneOf"]}
+    assert set(variants) == {"state", "progress", "result", "gone"}
+
+    def validator(s: dict[str, Any]) -> Any:  # its $refs resolve in the document's components
+        return jsonschema_rs.Draft202012Validator({**s, "components": doc["components"]})
+
+    event_schema = validator(schema)
+    data_schemas = {
+        n: validator(v["properties"]["data"]["contentSchema"]) for n, v in variants.items()
+    }
+    job = _submit(client, 3000)
+    events = _raw_events(client, job["id"])
+    assert [e["event"] for e in events][-1] == "result"
+    for e in events:
+        event_schema.validate(e)
+        data_schemas[e["event"]].validate(json.loads(e["data"]))
+    # and the schemas do hold the stream to something: a state without its attempts fails
+    state = next(json.loads(e["data"]) for e in events if e["event"] == "state")
+    del state["attempts"]
+    assert not data_schemas["state"].is_valid(state)
 
 
 def test_events_of_a_cancelled_job_end_with_the_cancelled_job(client: Any, worker: Any) -> None:
