@@ -210,14 +210,13 @@ def submit_job(
     idempotency_key: str | None,
     max_active: int,
     reference: Any | None = None,
-    limits: PlanningLimits | None = None,
 ) -> tuple[dict[str, Any], bool]:
     """Validate, plan the reference path, record the job and publish it.
 
     ``reference`` is the problem's ``ReferencePathResult`` when the caller has already
-    computed it (a mission leg's, in a planning lane); else it is computed here, held to
-    ``limits`` (the problem's size is checked against them first, and the search gets
-    their memory budget and deadline) when they are given.
+    computed it in a planning lane (:func:`submit_planned`'s, a mission leg's), within the
+    service's planning limits; else it is computed here, in this process and without a
+    budget.
 
     Returns:
         ``(job view, created)``; ``created`` is false when an Idempotency-Key replays.
@@ -232,15 +231,13 @@ def submit_job(
     replayed = _replay(ctx, tenant, fingerprint, key_hash)
     if replayed is not None:
         return replayed, False
-    if limits is not None and isinstance(body.get("problem"), dict):
-        check_problem(body["problem"], limits, where="problem")
     problem = parse_problem(
         body.get("problem"),  # type: ignore[arg-type]
         max_obstacles=ctx.settings.max_obstacles,
         where="problem",
     )
     params, seed = _check_training(ctx, tenant, body)
-    ref = reference if reference is not None else reference_path_result(problem, limits=limits)
+    ref = reference if reference is not None else reference_path_result(problem)
     if not ref.feasible or ref.reference_path is None:
         raise InfeasibleGoal(
             ref.to_dict().get("message")

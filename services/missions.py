@@ -58,7 +58,7 @@ __all__ = [
     "Compute",
     "create_mission",
     "get_mission",
-    "mission_png",
+    "mission_picture",
     "mission_view",
     "plan_leg",
     "report",
@@ -240,11 +240,20 @@ def get_mission(ctx: ServiceContext, *, tenant: str, mission_id: str) -> dict[st
     return mission_view(ctx.missions.get(mission_id, tenant))
 
 
-def mission_png(ctx: ServiceContext, *, tenant: str, mission_id: str, fmt: str = "png") -> bytes:
-    """``GET /v1/missions/{id}?format=png|svg``: the picture of the whole mission."""
+async def mission_picture(
+    ctx: ServiceContext, *, tenant: str, mission_id: str, fmt: str, compute: Compute
+) -> bytes:
+    """``GET /v1/missions/{id}?format=png|svg``: the picture of the whole mission, drawn
+    through ``compute`` (the heavy lane) from the stored JSON."""
+    rec = await asyncio.to_thread(ctx.missions.get, mission_id, tenant)
+    return bytes(await compute(False, _picture_task, rec.doc, fmt))
+
+
+def _picture_task(doc: dict[str, Any], fmt: str) -> bytes:
+    """:func:`mission_picture`'s drawing, of the stored mission."""
     from tcfpp_core.viz.mission import render_mission_png
 
-    mission = mission_from_dict(ctx.missions.get(mission_id, tenant).doc)
+    mission = mission_from_dict(doc)
     with CPU_SLOT:
         return render_mission_png(mission, fmt=fmt)
 

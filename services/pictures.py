@@ -5,16 +5,27 @@ Each use case computes (or reads) the same answer its JSON form gives, through t
 service function, then reads the paths out of that answer with the one path-document
 reader of the CLI (:func:`~tcfpp_core.sim.paths.path_from_document`), and draws them with
 :func:`~tcfpp_core.viz.render_image`. So a picture shows exactly what the JSON says, and
-``tcfpp render --path answer.json`` draws the same. Drawing is CPU work: it holds
-:data:`~services.planning.CPU_SLOT` like the searches do.
+``tcfpp render --path answer.json`` draws the same.
+
+Drawing is CPU work (and a rollout's replay far more), so none of it runs in the process
+that answers requests. A picture of a computed answer is one pure function of the
+request (``reference_path_picture``, ``evaluation_picture``, ``map_picture``) that the
+API runs in its heavy planning lane. A picture of a stored resource (a stored map, a
+training job, a policy's rollout) is a use case that reads the store in a thread, then
+draws through the caller's ``compute`` (:data:`~services.compute.Compute`, the heavy
+lane) with a pure function of what it read (``*_task``). Where a drawing still runs in a
+process that serves requests (the command line), it holds
+:data:`~services.planning.CPU_SLOT` as the searches do.
 """
 
 from __future__ import annotations
 
+import asyncio
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 from services import planning, policies
+from services.compute import Compute
 from services.context import ServiceContext
 from services.limits import PlanningLimits
 from services.planning import CPU_SLOT, parse_problem
@@ -35,10 +46,13 @@ __all__ = [
     "IMAGE_FORMATS",
     "evaluation_picture",
     "job_picture",
+    "job_picture_task",
     "map_picture",
     "reference_path_picture",
     "rollout_picture",
+    "rollout_picture_task",
     "stored_map_picture",
+    "stored_map_picture_task",
 ]
 
 
@@ -80,15 +94,24 @@ def map_picture(name: str, fmt: str) -> bytes:
     return _draw(parse_problem(data, max_obstacles=10**6), [], fmt)
 
 
-def stored_map_picture(ctx: ServiceContext, *, tenant: str, map_id: str, fmt: str) -> bytes:
+async def stored_map_picture(
+    ctx: ServiceContext, *, tenant: str, map_id: str, fmt: str, compute: Compute
+) -> bytes:
     """``GET /v1/maps/{map_id}`` of an imported map as a picture: its walls, obstacles,
     ids and rays (it has no robot, cable or goal); ``NotFound`` (field ``map_id``)."""
+    _check(fmt)
+    rec = await asyncio.to_thread(ctx.maps.get, map_id, tenant)
+    return bytes(
+        await compute(False, stored_map_picture_task, rec.doc["map"], rec.name or rec.id, fmt)
+    )
+
+
+def stored_map_picture_task(map_doc: dict[str, Any], name: str, fmt: str) -> bytes:
+    """:func:`stored_map_picture`'s drawing, of the stored map's JSON."""
     from tcfpp_core.problem import map_from_dict
 
-    _check(fmt)
-    rec = ctx.maps.get(map_id, tenant)
-    wmap = map_from_dict(rec.doc["map"], max_obstacles=10**6)
-    title = f"{rec.name or rec.id} ({len(wmap.obstacles)} obstacles)"
+    wmap = map_from_dict(map_doc, max_obstacles=10**6)
+    title = f"{name} ({len(wmap.obstacles)} obstacles)"
     with CPU_SLOT:
         return render_map_image(wmap, title=title, options=RenderOptions(), fmt=fmt)
 
@@ -141,13 +164,20 @@ def evaluation_picture(
     return _draw(problem, _paths(problem, ("path", {"path": path})), fmt, trace=trace)
 
 
-def job_picture(ctx: ServiceContext, *, tenant: str, job_id: str, fmt: str) -> bytes:
+async def job_picture(
+    ctx: ServiceContext, *, tenant: str, job_id: str, fmt: str, compute: Compute
+) -> bytes:
     """``GET /v1/training-jobs/{id}`` as a picture: the reference path, and once the job
     succeeded its planned path and guide."""
     from services.jobs import get_job
 
     _check(fmt)
-    job = get_job(ctx, tenant=tenant, job_id=job_id)
+    job = await asyncio.to_thread(get_job, ctx, tenant=tenant, job_id=job_id)
+    return bytes(await compute(False, job_picture_task, job, fmt))
+
+
+def job_picture_task(job: dict[str, Any], fmt: str) -> bytes:
+    """:func:`job_picture`'s drawing, of the job's view (``GET`` of one job)."""
     problem = parse_problem(job["problem"], max_obstacles=10**6)
     result = job.get("result") or {}
     docs: list[tuple[str, Mapping[str, Any]]] = [("", result)] if result else []
@@ -160,22 +190,45 @@ def job_picture(ctx: ServiceContext, *, tenant: str, job_id: str, fmt: str) -> b
     return _draw(problem, _paths(problem, *docs), fmt, title=title)
 
 
-def rollout_picture(
+async def rollout_picture(
     ctx: ServiceContext,
     *,
     tenant: str,
     policy_id: str,
     problem_data: dict[str, Any] | None,
     fmt: str,
+    compute: Compute,
 ) -> bytes:
     """``POST /v1/policies/{id}/rollout`` as a picture: the planned path and the guide on
     the replayed problem (the policy's own when none is given)."""
     _check(fmt)
-    answer = policies.rollout_policy(
-        ctx, tenant=tenant, policy_id=policy_id, problem_data=problem_data
+    info, data = await asyncio.to_thread(ctx.policies.data, policy_id, tenant)
+    drawn = problem_data if problem_data is not None else info.metadata["problem"]
+    return bytes(
+        await compute(
+            False,
+            rollout_picture_task,
+            info.id,
+            data,
+            problem_data,
+            drawn,
+            ctx.settings.max_obstacles,
+            fmt,
+        )
     )
-    if problem_data is None:
-        problem_data = ctx.policies.info(policy_id, tenant).metadata["problem"]
-    problem = parse_problem(problem_data, max_obstacles=10**6, where="problem")
+
+
+def rollout_picture_task(
+    policy_id: str,
+    data: bytes,
+    problem_data: dict[str, Any] | None,
+    drawn: dict[str, Any],
+    max_obstacles: int,
+    fmt: str,
+) -> bytes:
+    """:func:`rollout_picture`'s replay (:func:`~services.policies.replay`, as the JSON
+    answer's) and drawing, on ``drawn`` (the given problem, or the policy's own)."""
+    answer = policies.replay(policy_id, data, problem_data, max_obstacles)
+    problem = parse_problem(drawn, max_obstacles=10**6, where="problem")
     docs = [("", answer), ("guide", {"path": answer.get("guide_path")})]
     return _draw(problem, _paths(problem, *docs), fmt, title=f"rollout: {answer['outcome']}")

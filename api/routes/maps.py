@@ -14,6 +14,7 @@ from typing import Any, Literal
 from fastapi import APIRouter, Path, Query, Request, Response
 from starlette.concurrency import run_in_threadpool
 
+from api.compute import planning_lanes, run_bytes
 from api.deps import Ctx, Tenant
 from api.errors import ApiError
 from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
@@ -49,7 +50,7 @@ def list_maps(ctx: Ctx, tenant: Tenant) -> list[dict[str, Any]]:
     operation_id="get_map",
     summary="One bundled map as a problem, or one stored map",
 )
-def get_map(
+async def get_map(
     request: Request,
     ctx: Ctx,
     tenant: Tenant,
@@ -60,19 +61,24 @@ def get_map(
 ) -> Any:
     """A bundled problem by name, ready for ``POST /v1/reference-paths``, or a stored map
     by id (``m-...``); or its picture (``Accept: image/png``, ``image/svg+xml`` or
-    ``?format=png|svg``); 404 if unknown."""
+    ``?format=png|svg``), drawn in the heavy planning lane; 404 if unknown."""
     fmt = wanted_picture(request, format)
     if name.startswith("m-"):
         if fmt is not None:
-            picture = pictures.stored_map_picture(ctx, tenant=tenant, map_id=name, fmt=fmt)
+            picture = await pictures.stored_map_picture(
+                ctx, tenant=tenant, map_id=name, fmt=fmt, compute=planning_lanes(request, tenant)
+            )
             return image_response(picture, fmt)
-        return map_service.get_stored(ctx, tenant=tenant, map_id=name)
+        return await run_in_threadpool(map_service.get_stored, ctx, tenant=tenant, map_id=name)
     try:
-        if fmt is not None:
-            return image_response(pictures.map_picture(name, fmt), fmt)
-        return planning.get_map(name)
+        data = await run_in_threadpool(planning.get_map, name)  # a file of the package
     except InvalidOption as exc:
         raise NotFound(exc.message, "name") from None
+    if fmt is not None:
+        return image_response(
+            await run_bytes(request, tenant, "heavy", pictures.map_picture, name, fmt), fmt
+        )
+    return data
 
 
 async def _read_upload(form: Any, part: str) -> bytes:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Depends, Path, Request, Response
+from starlette.concurrency import run_in_threadpool
 
 from api.compute import planning_lanes
 from api.deps import Ctx, Dispatch, Settings, Tenant, require_json
@@ -60,7 +61,7 @@ async def create_mission(
     operation_id="get_mission",
     summary="Get a mission (JSON, or its picture)",
 )
-def get_mission(
+async def get_mission(
     mission_id: MissionId,
     request: Request,
     ctx: Ctx,
@@ -68,12 +69,20 @@ def get_mission(
     format: Literal["json", "png", "svg"] | None = FormatQuery,
 ) -> Any:
     """Legs, every state, the cable's class and length over time; or the picture of the
-    whole mission (``Accept: image/png``, ``image/svg+xml`` or ``?format=png|svg``)."""
+    whole mission (``Accept: image/png``, ``image/svg+xml`` or ``?format=png|svg``), drawn
+    in the heavy planning lane."""
     fmt = wanted_picture(request, format)
     if fmt is not None:
-        picture = missions.mission_png(ctx, tenant=tenant, mission_id=mission_id, fmt=fmt)
+        picture = await missions.mission_picture(
+            ctx,
+            tenant=tenant,
+            mission_id=mission_id,
+            fmt=fmt,
+            compute=planning_lanes(request, tenant),
+        )
         return image_response(picture, fmt)
-    return with_mission_links(missions.get_mission(ctx, tenant=tenant, mission_id=mission_id))
+    view = await run_in_threadpool(missions.get_mission, ctx, tenant=tenant, mission_id=mission_id)
+    return with_mission_links(view)
 
 
 @router.post(

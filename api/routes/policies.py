@@ -7,7 +7,7 @@ from typing import Annotated, Any, Literal
 from fastapi import APIRouter, Body, Path, Query, Request, Response
 from fastapi.concurrency import run_in_threadpool
 
-from api.compute import run_json
+from api.compute import planning_lanes, run_json
 from api.deps import Ctx, Settings, Tenant, require_json
 from api.links import with_policy_links
 from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
@@ -113,10 +113,13 @@ async def rollout(
         limits.check_problem(problem, settings.planning_limits(), where="problem")
     fmt = wanted_picture(request, format)
     if fmt is not None:
-        png = await run_in_threadpool(
-            lambda: pictures.rollout_picture(
-                ctx, tenant=tenant, policy_id=policy_id, problem_data=problem, fmt=fmt
-            )
+        png = await pictures.rollout_picture(
+            ctx,
+            tenant=tenant,
+            policy_id=policy_id,
+            problem_data=problem,
+            fmt=fmt,
+            compute=planning_lanes(request, tenant),
         )
         return image_response(png, fmt)
     # The store is read in the thread pool (a Redis call); the replay, CPU work, runs in

@@ -8,6 +8,7 @@ from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Depends, Header, Path, Query, Request, Response
 from sse_starlette import EventSourceResponse, ServerSentEvent
+from starlette.concurrency import run_in_threadpool
 
 from api.compute import planning_lanes, resolve_map_id
 from api.deps import Ctx, Dispatch, Settings, Tenant, require_json
@@ -101,7 +102,7 @@ def list_jobs(
     operation_id="get_training_job",
     summary="Get a training job",
 )
-def get_job(
+async def get_job(
     job_id: JobId,
     request: Request,
     ctx: Ctx,
@@ -110,11 +111,16 @@ def get_job(
 ) -> Any:
     """Status, progress, reference path, and the result or error once finished; or its
     picture: the reference path, and the planned path and guide once it succeeded
-    (``Accept: image/png``, ``image/svg+xml`` or ``?format=png|svg``)."""
+    (``Accept: image/png``, ``image/svg+xml`` or ``?format=png|svg``), drawn in the heavy
+    planning lane."""
     fmt = wanted_picture(request, format)
     if fmt is not None:
-        return image_response(pictures.job_picture(ctx, tenant=tenant, job_id=job_id, fmt=fmt), fmt)
-    return with_job_links(jobs.get_job(ctx, tenant=tenant, job_id=job_id))
+        picture = await pictures.job_picture(
+            ctx, tenant=tenant, job_id=job_id, fmt=fmt, compute=planning_lanes(request, tenant)
+        )
+        return image_response(picture, fmt)
+    view = await run_in_threadpool(jobs.get_job, ctx, tenant=tenant, job_id=job_id)
+    return with_job_links(view)
 
 
 @router.delete(
