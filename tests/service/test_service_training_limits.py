@@ -205,7 +205,9 @@ def test_a_full_redis_answers_503_and_keeps_what_it_has(small_redis: Any) -> Non
     # refuses every write from then on.
     for i in range(4):
         r.set(f"junk:{i}", b"x" * 500_000)
-    r.config_set("maxmemory", r.info("memory")["used_memory"] - 500_000)
+    # 1.5 MB below what it holds: Redis frees the big writes' query buffer (about 0.5 MB)
+    # a moment later, and the memory in use must stay above the limit after that too
+    r.config_set("maxmemory", r.info("memory")["used_memory"] - 1_500_000)
     with pytest.raises(redis.exceptions.OutOfMemoryError):
         r.set("one-more", b"x")
 
