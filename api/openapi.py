@@ -19,6 +19,7 @@ what it cannot know:
 from __future__ import annotations
 
 import copy
+import json
 from collections.abc import Mapping
 from typing import Any
 
@@ -98,12 +99,16 @@ component name; the document gets those no route's body or answer brought in."""
 
 
 def event_stream_content(
-    events: Mapping[str, type[BaseModel]], *, description: str, example: str
+    events: Mapping[str, type[BaseModel]],
+    *,
+    description: str,
+    example: tuple[str, dict[str, Any]],
 ) -> dict[str, Any]:
     """The ``text/event-stream`` content of a route's answer whose events are ``events``
     (event name -> the model of its JSON ``data``): one event is an object with ``event``
     (the name), ``id`` and ``data`` (a string of JSON: ``contentMediaType`` and
-    ``contentSchema``, the model's component)."""
+    ``contentSchema``, the model's component). ``example``: an event's name and data,
+    shown as the schema reads it (the first event of its stream)."""
     variants = []
     for name, model in events.items():
         _STREAMED[model.__name__] = model
@@ -124,7 +129,9 @@ def event_stream_content(
             }
         )
     schema = {"description": description, "oneOf": variants}
-    return {"text/event-stream": {"schema": schema, "example": example}}
+    name, data = example
+    shown = {"event": name, "id": "0", "data": json.dumps(data, separators=(", ", ": "))}
+    return {"text/event-stream": {"schema": schema, "example": shown}}
 
 
 def _streamed_models(doc: dict[str, Any]) -> None:

@@ -297,6 +297,13 @@ class AttemptStart:
     detail: str = ""
 
 
+def _queue_full(max_active: int) -> QueueFull:
+    return QueueFull(
+        f"at most {max_active} unfinished jobs per caller; wait for one to finish",
+        retry_after_s=30,
+    )
+
+
 class JobStore:
     """Job records of all tenants in one Redis database.
 
@@ -390,10 +397,7 @@ class JobStore:
         )
         outcome, value = res[0], res[1]
         if outcome == "full":
-            raise QueueFull(
-                f"at most {max_active} unfinished jobs per caller; wait for one to finish",
-                retry_after_s=30,
-            )
+            raise _queue_full(max_active)
         if outcome == "existing":
             stored_hash, existing_id = value.split(" ", 1)
             if stored_hash != body_hash:
@@ -404,6 +408,13 @@ class JobStore:
             record = self.get(existing_id, tenant)
             return record, False
         return self.get(job_id, tenant), True
+
+    def check_room(self, tenant: str, max_active: int) -> None:
+        """Raise :class:`QueueFull` if ``tenant`` already has ``max_active`` unfinished
+        jobs (0: no limit). A cheap look before costly work; :meth:`create` checks again,
+        atomically, when it writes."""
+        if max_active > 0 and int(self._r.scard(self._k.tenant_active(tenant))) >= max_active:
+            raise _queue_full(max_active)
 
     def idempotency_lookup(self, tenant: str, key_hash: str) -> tuple[str, str] | None:
         """``(body sha256, job id)`` recorded for a tenant's Idempotency-Key, if any."""

@@ -24,6 +24,7 @@ from services.planning import parse_problem, reference_path_result
 from tcfpp_core.exceptions import InfeasibleGoal, InvalidOption, InvalidProblem
 from tcfpp_core.learning.params import DQNParams
 from tcfpp_core.learning.presets import DEFAULT_PRESET, preset_params
+from tcfpp_core.problem import Problem
 
 __all__ = [
     "body_hash",
@@ -148,6 +149,20 @@ def _check_training(
     return params, seed
 
 
+def _precheck(ctx: ServiceContext, tenant: str, body: dict[str, Any], max_active: int) -> Problem:
+    """What :func:`submit_job` refuses, checked before the reference path is planned: the
+    problem (parsed, naming the field), the training options, the policy quota and the
+    tenant's room for one more job. Returns the parsed problem."""
+    problem = parse_problem(
+        body.get("problem"),  # type: ignore[arg-type]
+        max_obstacles=ctx.settings.max_obstacles,
+        where="problem",
+    )
+    _check_training(ctx, tenant, body)
+    ctx.jobs.check_room(tenant, max_active)
+    return problem
+
+
 def _reference_task(data: dict[str, Any], max_obstacles: int, limits: PlanningLimits) -> Any:
     """The submitted problem's ``ReferencePathResult``, its search held to ``limits``: what
     a planning lane's process runs for a submission."""
@@ -171,8 +186,9 @@ async def submit_planned(
     not the process that answers requests).
 
     What is cheap comes first, so a refused request plans nothing: an Idempotency-Key
-    replay, the problem's size against ``limits`` and the training options and quota. The
-    Redis reads and the job's creation run in a thread, off the event loop.
+    replay, the problem's size against ``limits``, the problem itself, the training
+    options, the policy quota and the tenant's room for one more job. The Redis reads,
+    the parsing and the job's creation run in a thread, off the event loop.
 
     Returns and raises as :func:`submit_job`; besides, ``TooComplex`` (the search's
     deadline or memory budget, or the lane's kill timeout) and the lanes' ``Overloaded``
@@ -182,13 +198,13 @@ async def submit_planned(
     replayed = await asyncio.to_thread(_replay, ctx, tenant, body_hash(body), key_hash)
     if replayed is not None:
         return replayed, False
-    problem = body.get("problem")
-    if not isinstance(problem, dict):
+    data = body.get("problem")
+    if not isinstance(data, dict):
         raise InvalidProblem("must be an object", "problem")
-    check_problem(problem, limits, where="problem")
-    await asyncio.to_thread(_check_training, ctx, tenant, body)
-    light = is_light(problem, limits)
-    ref = await compute(light, _reference_task, problem, ctx.settings.max_obstacles, limits)
+    check_problem(data, limits, where="problem")
+    problem = await asyncio.to_thread(_precheck, ctx, tenant, body, max_active)
+    light = is_light(data, limits)
+    ref = await compute(light, _reference_task, data, ctx.settings.max_obstacles, limits)
     return await asyncio.to_thread(
         submit_job,
         ctx,
@@ -198,6 +214,7 @@ async def submit_planned(
         idempotency_key=idempotency_key,
         max_active=max_active,
         reference=ref,
+        problem=problem,
     )
 
 
@@ -210,13 +227,14 @@ def submit_job(
     idempotency_key: str | None,
     max_active: int,
     reference: Any | None = None,
+    problem: Problem | None = None,
 ) -> tuple[dict[str, Any], bool]:
     """Validate, plan the reference path, record the job and publish it.
 
     ``reference`` is the problem's ``ReferencePathResult`` when the caller has already
     computed it in a planning lane (:func:`submit_planned`'s, a mission leg's), within the
     service's planning limits; else it is computed here, in this process and without a
-    budget.
+    budget. ``problem`` is ``body["problem"]`` already parsed, if the caller has it.
 
     Returns:
         ``(job view, created)``; ``created`` is false when an Idempotency-Key replays.
@@ -231,11 +249,12 @@ def submit_job(
     replayed = _replay(ctx, tenant, fingerprint, key_hash)
     if replayed is not None:
         return replayed, False
-    problem = parse_problem(
-        body.get("problem"),  # type: ignore[arg-type]
-        max_obstacles=ctx.settings.max_obstacles,
-        where="problem",
-    )
+    if problem is None:
+        problem = parse_problem(
+            body.get("problem"),  # type: ignore[arg-type]
+            max_obstacles=ctx.settings.max_obstacles,
+            where="problem",
+        )
     params, seed = _check_training(ctx, tenant, body)
     ref = reference if reference is not None else reference_path_result(problem)
     if not ref.feasible or ref.reference_path is None:

@@ -199,6 +199,8 @@ def test_a_shifted_and_turned_map_is_drawn_in_its_own_frame() -> None:
     (line,) = ax.plot([1.0, 9.0], [1.0, 9.0], "-o")  # grid-frame points
     text = ax.text(5.0, 5.0, "id")
     note = ax.annotate("leg", (9.0, 1.0), xytext=(4, 4), textcoords="offset points")
+    arrow = ax.annotate("to", (1.0, 9.0), xytext=(2.0, 8.0))  # its text in data coordinates
+    corner = ax.text(0.02, 0.02, "corner", transform=ax.transAxes)  # not in data coordinates
     _frame_world(ax, turned, "t", 9.0)
     fig.canvas.draw()
 
@@ -216,6 +218,10 @@ def test_a_shifted_and_turned_map_is_drawn_in_its_own_frame() -> None:
         shown(ax.transData, frame.to_map((9.0, 1.0))) + np.asarray([4, 4]) * fig.dpi / 72,
         atol=5.0,  # the extent starts at the text's descent, below its anchor
     )
+    assert np.allclose(
+        arrow.get_window_extent().p0, shown(ax.transData, frame.to_map((2.0, 8.0))), atol=5.0
+    )
+    assert corner.get_transform() is ax.transAxes
     # the view holds the world box's four corners in the map frame, and little more
     corners = [
         frame.to_map(c)

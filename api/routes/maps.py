@@ -14,7 +14,7 @@ from typing import Any, Literal
 from fastapi import APIRouter, Path, Query, Request, Response
 from starlette.concurrency import run_in_threadpool
 
-from api.compute import planning_lanes, run_bytes
+from api.compute import bytes_in_lane, in_lanes
 from api.deps import Ctx, Tenant
 from api.errors import ApiError
 from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
@@ -50,7 +50,7 @@ def list_maps(ctx: Ctx, tenant: Tenant) -> list[dict[str, Any]]:
     operation_id="get_map",
     summary="One bundled map as a problem, or one stored map",
 )
-async def get_map(
+def get_map(
     request: Request,
     ctx: Ctx,
     tenant: Tenant,
@@ -65,19 +65,24 @@ async def get_map(
     fmt = wanted_picture(request, format)
     if name.startswith("m-"):
         if fmt is not None:
-            picture = await pictures.stored_map_picture(
-                ctx, tenant=tenant, map_id=name, fmt=fmt, compute=planning_lanes(request, tenant)
+            picture = in_lanes(
+                request,
+                tenant,
+                pictures.stored_map_picture,
+                ctx=ctx,
+                tenant=tenant,
+                map_id=name,
+                fmt=fmt,
             )
             return image_response(picture, fmt)
-        return await run_in_threadpool(map_service.get_stored, ctx, tenant=tenant, map_id=name)
+        return map_service.get_stored(ctx, tenant=tenant, map_id=name)
     try:
-        data = await run_in_threadpool(planning.get_map, name)  # a file of the package
+        data = planning.get_map(name)
     except InvalidOption as exc:
         raise NotFound(exc.message, "name") from None
     if fmt is not None:
-        return image_response(
-            await run_bytes(request, tenant, "heavy", pictures.map_picture, name, fmt), fmt
-        )
+        picture = bytes_in_lane(request, tenant, "heavy", pictures.map_picture, name, fmt)
+        return image_response(picture, fmt)
     return data
 
 

@@ -5,9 +5,8 @@ from __future__ import annotations
 from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Depends, Path, Request, Response
-from starlette.concurrency import run_in_threadpool
 
-from api.compute import planning_lanes
+from api.compute import in_lanes, planning_lanes
 from api.deps import Ctx, Dispatch, Settings, Tenant, require_json
 from api.links import with_mission_links
 from api.pictures import IMAGE_CONTENT, FormatQuery, image_response, wanted_picture
@@ -61,7 +60,7 @@ async def create_mission(
     operation_id="get_mission",
     summary="Get a mission (JSON, or its picture)",
 )
-async def get_mission(
+def get_mission(
     mission_id: MissionId,
     request: Request,
     ctx: Ctx,
@@ -73,16 +72,17 @@ async def get_mission(
     in the heavy planning lane."""
     fmt = wanted_picture(request, format)
     if fmt is not None:
-        picture = await missions.mission_picture(
-            ctx,
+        picture = in_lanes(
+            request,
+            tenant,
+            missions.mission_picture,
+            ctx=ctx,
             tenant=tenant,
             mission_id=mission_id,
             fmt=fmt,
-            compute=planning_lanes(request, tenant),
         )
         return image_response(picture, fmt)
-    view = await run_in_threadpool(missions.get_mission, ctx, tenant=tenant, mission_id=mission_id)
-    return with_mission_links(view)
+    return with_mission_links(missions.get_mission(ctx, tenant=tenant, mission_id=mission_id))
 
 
 @router.post(

@@ -8,9 +8,8 @@ from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Depends, Header, Path, Query, Request, Response
 from sse_starlette import EventSourceResponse, ServerSentEvent
-from starlette.concurrency import run_in_threadpool
 
-from api.compute import planning_lanes, resolve_map_id
+from api.compute import in_lanes, planning_lanes, resolve_map_id
 from api.deps import Ctx, Dispatch, Settings, Tenant, require_json
 from api.links import with_job_links
 from api.openapi import event_stream_content
@@ -102,7 +101,7 @@ def list_jobs(
     operation_id="get_training_job",
     summary="Get a training job",
 )
-async def get_job(
+def get_job(
     job_id: JobId,
     request: Request,
     ctx: Ctx,
@@ -115,12 +114,11 @@ async def get_job(
     planning lane."""
     fmt = wanted_picture(request, format)
     if fmt is not None:
-        picture = await pictures.job_picture(
-            ctx, tenant=tenant, job_id=job_id, fmt=fmt, compute=planning_lanes(request, tenant)
+        picture = in_lanes(
+            request, tenant, pictures.job_picture, ctx=ctx, tenant=tenant, job_id=job_id, fmt=fmt
         )
         return image_response(picture, fmt)
-    view = await run_in_threadpool(jobs.get_job, ctx, tenant=tenant, job_id=job_id)
-    return with_job_links(view)
+    return with_job_links(jobs.get_job(ctx, tenant=tenant, job_id=job_id))
 
 
 @router.delete(
@@ -158,8 +156,15 @@ def _sse(ev: JobEvent, seq: int) -> ServerSentEvent:
             "content": event_stream_content(
                 JOB_EVENTS,
                 description="Server-Sent Events: state, progress, then result (or gone)",
-                example='event: state\nid: 0\ndata: {"id": "job_...", '
-                '"status": "running", "attempts": 1, "cancel_requested": false}\n\n',
+                example=(
+                    "state",
+                    {
+                        "id": "job_...",
+                        "status": "running",
+                        "attempts": 1,
+                        "cancel_requested": False,
+                    },
+                ),
             ),
             "description": "the event stream",
         }

@@ -565,23 +565,25 @@ def _frame_world(ax: Axes, wmap: WorldMap, title: str, fs: float) -> None:
 
 
 def _place_in_map_frame(ax: Axes, frame: Frame) -> None:
-    """Move every line, patch and text already on ``ax`` (drawn in grid coordinates) to
-    the map frame: their data transform becomes ``frame``'s grid-to-map rigid motion
-    followed by the axes' own. A rigid motion keeps circles round and lengths, so the
+    """Move every line, patch and text already on ``ax`` in data coordinates (drawn in
+    grid coordinates) to the map frame: their data transform becomes ``frame``'s
+    grid-to-map rigid motion followed by the axes' own; one in axes or figure coordinates
+    stays where it is. A rigid motion keeps circles round and lengths, so the
     robot discs and the cable are drawn true; the rays stay along the grid's +y axis,
     which is where the h-signature's rays are."""
     from matplotlib.text import Annotation
     from matplotlib.transforms import Affine2D
 
-    to_map = Affine2D().rotate(frame.yaw).translate(frame.x, frame.y) + ax.transData
-    for artist in (*ax.lines, *ax.patches):
-        artist.set_transform(to_map)
-    for text in ax.texts:
-        if isinstance(text, Annotation):  # placed by its anchor's coordinates
-            if text.xycoords == "data":
-                text.xycoords = to_map
-        else:
-            text.set_transform(to_map)
+    data = ax.transData
+    to_map = Affine2D().rotate(frame.yaw).translate(frame.x, frame.y) + data
+    for artist in (*ax.lines, *ax.patches, *ax.texts):
+        if isinstance(artist, Annotation):  # placed by its anchor's (and text's) coordinates
+            if artist.xycoords == "data":
+                artist.xycoords = to_map
+            if artist.anncoords == "data":
+                artist.anncoords = to_map
+        elif artist.get_transform().contains_branch(data):  # drawn in data coordinates
+            artist.set_transform(to_map)
 
 
 def _legend_and_save(

@@ -87,7 +87,8 @@ def test_every_event_is_one_the_openapi_document_describes(client: Any, worker: 
 
     doc = client.get("/openapi.json").json()
     responses = doc["paths"]["/v1/training-jobs/{job_id}/events"]["get"]["responses"]
-    schema = responses["200"]["content"]["text/event-stream"]["schema"]
+    media = responses["200"]["content"]["text/event-stream"]
+    schema = media["schema"]
     variants = {v["properties"]["event"]["const"]: v for v in schema["oneOf"]}
     assert set(variants) == {"state", "progress", "result", "gone"}
 
@@ -95,6 +96,7 @@ def test_every_event_is_one_the_openapi_document_describes(client: Any, worker: 
         return jsonschema_rs.Draft202012Validator({**s, "components": doc["components"]})
 
     event_schema = validator(schema)
+    event_schema.validate(media["example"])  # the document's own example is such an event
     data_schemas = {
         n: validator(v["properties"]["data"]["contentSchema"]) for n, v in variants.items()
     }

@@ -259,3 +259,55 @@ def test_a_submitted_problem_is_held_to_the_planning_limits_before_any_job_exist
         err = r.json()["errors"][0]
         assert err["limit"] == limit and (field is None or err["field"] == field), r.text
         assert client.get("/v1/training-jobs", headers=auth).json()["items"] == []
+
+
+def test_a_submission_refused_before_planning_plans_nothing_and_spends_no_token(
+    make_client: Any,
+) -> None:
+    # One token in the bucket, refilled once in 1,000 s: the first submission that plans
+    # spends it. A replay, a refusal and a 404 picture answer as they should, not 429.
+    key = f"tokens-{uuid.uuid4().hex}"
+    auth = {"Authorization": f"Bearer {key}"}
+    client = make_client(api_keys=key, rate_limit_per_s=0.001, rate_burst=1)
+    body = {"problem": TINY_PROBLEM, "training": tiny_training(200_000)}
+    idem = {**auth, "Idempotency-Key": "once"}
+    first = client.post("/v1/training-jobs", json=body, headers=idem)
+    assert first.status_code == 202, first.text
+    try:
+        again = client.post("/v1/training-jobs", json=body, headers=idem)
+        assert again.status_code == 202 and again.json()["id"] == first.json()["id"], again.text
+        assert again.headers["idempotent-replayed"] == "true"
+        bad = {**body, "training": {**tiny_training(3000), "gradient_steps": 10**6}}
+        r = client.post("/v1/training-jobs", json=bad, headers=auth)
+        assert (r.status_code, _field(r)) == (422, "training.gradient_steps"), r.text
+        unknown = f"/v1/training-jobs/job_{'0' * 32}?format=png"
+        assert client.get(unknown, headers=auth).status_code == 404
+        # and the next one that would plan is the one refused
+        r = client.post("/v1/training-jobs", json=body, headers=auth)
+        assert r.status_code == 429, r.text
+    finally:
+        client.delete(f"/v1/training-jobs/{first.json()['id']}", headers=auth)
+
+
+def test_a_tenant_at_its_job_cap_is_refused_before_its_problem_is_planned(
+    make_client: Any,
+) -> None:
+    # The cap is looked at before the lane: a problem whose search would outlive the
+    # kill timeout gets 429 (the cap), not 422 (the lane stopped after planning for it).
+    key = f"cap-{uuid.uuid4().hex}"
+    auth = {"Authorization": f"Bearer {key}"}
+    client = make_client(api_keys=key, max_active_jobs_per_tenant=1, task_timeout_s=0.3)
+    first = client.post(
+        "/v1/training-jobs",
+        json={"problem": TINY_PROBLEM, "training": tiny_training(200_000)},
+        headers=auth,
+    )
+    assert first.status_code == 202, first.text
+    try:
+        body = {"problem": many_squares(200), "training": tiny_training(1000)}
+        r = client.post("/v1/training-jobs", json=body, headers=auth)
+        assert r.status_code == 429, r.text
+        assert r.json()["type"] == "urn:tcfpp:problem:too-many-jobs", r.text
+        assert int(r.headers["retry-after"]) > 0
+    finally:
+        client.delete(f"/v1/training-jobs/{first.json()['id']}", headers=auth)
