@@ -71,6 +71,10 @@ def test_the_apis_answers_feed_simulate_and_render(
     answer = client.post("/v1/reference-paths", json=problem)
     assert answer.status_code == 200, answer.text
     ref.write_text(answer.text)
+    # the answer as it is names itself (it carries its path as points and as poses)
+    assert path_from_document(answer.json(), load_problem("dots-1").map)[0] == (
+        "reference path (default)"
+    )
     response = client.post(
         "/v1/evaluations",
         json={

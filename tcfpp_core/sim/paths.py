@@ -101,11 +101,13 @@ def path_from_document(
         raise InvalidPath("is null (no feasible path to draw)", field)
     label = doc.get("label")
     if not isinstance(label, str) or not label:
+        # named by what the document is, not by the key read: a reference-path answer
+        # carries its path under both reference_path and path (its poses)
         method, source = doc.get("method"), doc.get("plan_source")
-        if key == "reference_path":
-            label = f"reference path ({method})" if isinstance(method, str) else "reference path"
-        elif key == "planned_path":
+        if key == "planned_path":
             label = f"planned path ({source})" if isinstance(source, str) else "planned path"
+        elif "reference_path" in doc:
+            label = f"reference path ({method})" if isinstance(method, str) else "reference path"
         else:
             label = method if isinstance(method, str) and method else name
     value = doc[key]
