@@ -59,6 +59,24 @@ def test_reference_path_passes_its_budgets_to_the_search() -> None:
     assert err.value.limit == "max_search_bytes"
 
 
+def test_the_deadline_stops_the_visibility_graph_build_and_nothing_is_cached() -> None:
+    # 200 squares at the planning limits: the graph alone takes seconds to build, so a
+    # deadline shorter than that must stop the build itself, not only the search after it
+    from tcfpp_core.problem import problem_from_dict
+    from tools.attacks import many_squares
+
+    problem = problem_from_dict(many_squares(200))
+    visibility.clear_graph_cache()
+    with pytest.raises(TooComplex) as err:
+        compute_reference_path(problem, HomotopyParams(deadline_s=0.2))
+    assert err.value.limit == "deadline_s"
+    assert "building the visibility graph" in err.value.message
+    assert visibility.graph_cache_nbytes() == 0
+    # a graph already built is returned whatever the deadline
+    graph = visibility.visibility_graph(ROW, 0.2)
+    assert visibility.visibility_graph(ROW, 0.2, deadline=time.monotonic() - 1.0) is graph
+
+
 def test_too_complex_survives_pickling_with_its_limit() -> None:
     import pickle
 

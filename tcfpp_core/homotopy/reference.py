@@ -520,8 +520,8 @@ def _default(problem: Problem, params: HomotopyParams) -> ReferencePathResult:
     cable = _current_cable(problem)
     h_c = h_signature(cable, wmap.anchors)
     budget = params.max_expansions
-    robot_graph = visibility_graph(wmap, radius, params.quad_segs)
-    cable_graph = visibility_graph(wmap, 0.0, params.quad_segs)
+    robot_graph = visibility_graph(wmap, radius, params.quad_segs, deadline=deadline)
+    cable_graph = visibility_graph(wmap, 0.0, params.quad_segs, deadline=deadline)
     taut_known: float | None
     try:
         taut_path = shortest_path_in_class(
@@ -681,7 +681,9 @@ def _in_class(
             # a radius below MIN_RADIUS is a point, as for the class search: a robot of
             # 1e-12 m and one of 1e-7 m draw on one graph
             drawn_r = (0.0 if r < MIN_RADIUS else r) + m
-            graph = visibility_graph(problem.map, drawn_r, min(params.quad_segs, _DRAW_QUAD_SEGS))
+            graph = visibility_graph(
+                problem.map, drawn_r, min(params.quad_segs, _DRAW_QUAD_SEGS), deadline=deadline
+            )
             found = next(
                 TargetSearch(
                     graph,

@@ -37,6 +37,7 @@ from __future__ import annotations
 import contextlib
 import math
 import threading
+import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from functools import cache, cached_property
@@ -50,6 +51,7 @@ from shapely.geometry.base import BaseGeometry
 from shapely.ops import nearest_points
 
 from tcfpp_core._types import FloatArray, HSignature, Point
+from tcfpp_core.exceptions import TooComplex
 from tcfpp_core.homotopy.signature import segment_words
 from tcfpp_core.problem import WorldMap
 
@@ -477,7 +479,20 @@ def _candidate_pairs(
         yield ii[k : k + _PAIR_BATCH], jj[k : k + _PAIR_BATCH]
 
 
-def _build(wmap: WorldMap, radius: float, quad_segs: int) -> VisibilityGraph:
+def _check_deadline(deadline: float | None, stage: str) -> None:
+    """Raise :class:`TooComplex` (limit ``deadline_s``) once ``time.monotonic()`` is past
+    ``deadline`` (``None``: no deadline)."""
+    if deadline is not None and time.monotonic() > deadline:
+        raise TooComplex(
+            f"the planning deadline passed while building the visibility graph ({stage}; "
+            "limit deadline_s)",
+            limit="deadline_s",
+        )
+
+
+def _build(
+    wmap: WorldMap, radius: float, quad_segs: int, deadline: float | None = None
+) -> VisibilityGraph:
     r = radius
     box: BaseGeometry = shapely.box(r, r, wmap.width - r, wmap.height - r)
     if wmap.boundary_shape is not None:
@@ -489,6 +504,7 @@ def _build(wmap: WorldMap, radius: float, quad_segs: int) -> VisibilityGraph:
     parts = tuple(
         p for p in shapely.get_parts(free) if isinstance(p, ShapelyPolygon) and p.area > 0
     )
+    _check_deadline(deadline, "free space")
     verts, prevs, nexts, comps = _reflex_vertices(parts)
     test_region = free.buffer(_EPS, join_style="mitre") if parts else free
     shapely.prepare(test_region)
@@ -496,6 +512,7 @@ def _build(wmap: WorldMap, radius: float, quad_segs: int) -> VisibilityGraph:
     adjacency: list[list[Edge]] = [[] for _ in range(n)]
     if n > 1:
         for ii, jj in _candidate_pairs(verts, prevs, nexts, comps):
+            _check_deadline(deadline, "visibility tests")
             # A cheap necessary condition first: a few points along the segment lie in
             # the region (point queries on the prepared region are far cheaper than a
             # segment's cover test, and most long candidate segments fail them).
@@ -539,7 +556,11 @@ def _build(wmap: WorldMap, radius: float, quad_segs: int) -> VisibilityGraph:
 
 
 def visibility_graph(
-    wmap: WorldMap, radius: float, quad_segs: int = DEFAULT_QUAD_SEGS
+    wmap: WorldMap,
+    radius: float,
+    quad_segs: int = DEFAULT_QUAD_SEGS,
+    *,
+    deadline: float | None = None,
 ) -> VisibilityGraph:
     """The (cached) reduced visibility graph of a disc of ``radius`` [m] in ``wmap``.
 
@@ -547,6 +568,13 @@ def visibility_graph(
         wmap: the map.
         radius: disc radius [m]; 0 for the raw obstacles (a thin cable).
         quad_segs: disc approximation, ``q`` edges per quarter circle (``q >= 1``).
+        deadline: ``time.monotonic()`` value past which a build stops (checked between
+            its stages and its batches of visibility tests); ``None``: none. A cached
+            graph is returned whatever the deadline.
+
+    Raises:
+        TooComplex: the deadline passed during the build (``limit="deadline_s"``);
+            nothing is cached then.
     """
     r = float(radius)
     key = (wmap, 0.0 if r < MIN_RADIUS else r, int(quad_segs))
@@ -556,7 +584,7 @@ def visibility_graph(
         return g
     # Built outside the lock: two threads asking for one new graph may both build it
     # (same result), but a slow build never blocks the look-ups of other maps.
-    g = _build(*key)  # type: ignore[arg-type]
+    g = _build(*key, deadline)  # type: ignore[arg-type]
     with _graph_cache_lock, contextlib.suppress(ValueError):  # ValueError: larger than all
         _graph_cache[key] = g
     return g
