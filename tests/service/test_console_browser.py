@@ -280,9 +280,9 @@ def test_docs_render_offline(offline_page: tuple[Any, list[str]], service: str) 
     page.goto(service + "/redoc")
     page.locator(".api-info h1, .api-content h1").first.wait_for()
     assert "TCFPP" in page.locator(".api-content").inner_text()
-    # ReDoc's own bundle asks for the logo of its "powered by" badge; it renders without it.
-    badge = "https://cdn.redoc.ly/redoc/logo-mini.svg"
-    assert [u for u in blocked if u != badge] == [], f"/redoc asked for other hosts: {blocked}"
+    # not even for the logo of ReDoc's "API docs by Redocly" badge
+    assert page.locator("text=API docs by Redocly").count() == 1
+    assert blocked == [], f"/redoc asked for other hosts: {blocked}"
 
 
 def test_console_with_api_keys_asks_for_one_then_works(
