@@ -115,10 +115,10 @@ def estimated_policy_bytes(params: DQNParams) -> int:
 
 
 def _replay(
-    ctx: ServiceContext, tenant: str, fingerprint: str, key_hash: str | None
+    ctx: ServiceContext, tenant: str, body: dict[str, Any], key_hash: str | None
 ) -> dict[str, Any] | None:
-    """The job an Idempotency-Key already names (``None``: a new request); a replay needs
-    no planning.
+    """The job an Idempotency-Key already names (``None``: no key, or a new request); a
+    replay needs no planning.
 
     Raises:
         IdempotencyMismatch: the key was used with another body.
@@ -129,7 +129,7 @@ def _replay(
     if not existing:
         return None
     stored_hash, job_id = existing
-    if stored_hash != fingerprint:
+    if stored_hash != body_hash(body):
         raise IdempotencyMismatch(
             "this Idempotency-Key was already used with a different request body",
             "Idempotency-Key",
@@ -195,7 +195,7 @@ async def submit_planned(
     and ``RateLimited``.
     """
     key_hash = _key_hash(idempotency_key) if idempotency_key else None
-    replayed = await asyncio.to_thread(_replay, ctx, tenant, body_hash(body), key_hash)
+    replayed = await asyncio.to_thread(_replay, ctx, tenant, body, key_hash)
     if replayed is not None:
         return replayed, False
     data = body.get("problem")
@@ -246,7 +246,7 @@ def submit_job(
     """
     fingerprint = body_hash(body)
     key_hash = _key_hash(idempotency_key) if idempotency_key else None
-    replayed = _replay(ctx, tenant, fingerprint, key_hash)
+    replayed = _replay(ctx, tenant, body, key_hash)
     if replayed is not None:
         return replayed, False
     if problem is None:
