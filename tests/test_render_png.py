@@ -241,3 +241,33 @@ def test_a_shifted_and_turned_map_is_drawn_in_its_own_frame() -> None:
         "x [m]",
         True,
     )
+
+
+@pytest.mark.parametrize("yaw", [0.0, 0.6, -2.5])
+def test_the_goal_flag_stands_upright_on_a_turned_map(yaw: float) -> None:
+    # The picture shows the map frame, so the goal's flag stands up and flies to the right
+    # in it, however the grid frame is turned.
+    import dataclasses
+
+    from matplotlib.patches import Polygon as MplPolygon
+
+    from tcfpp_core.problem import Frame
+    from tcfpp_core.viz.render import RenderOptions as Opts
+    from tcfpp_core.viz.render import _draw_cable_start_goal, _frame_world, _new_figure
+
+    problem = load_problem("dots-1")
+    turned = dataclasses.replace(problem.map, frame=Frame(x=3.0, y=-2.0, yaw=yaw))
+    problem = dataclasses.replace(problem, map=turned)
+    fig, ax = _new_figure(Opts(400, 400))
+    _draw_cable_start_goal(ax, problem)
+    _frame_world(ax, turned, "t", 9.0)
+    fig.canvas.draw()
+    (pole,) = [ln for ln in ax.lines if ln.get_color() == "darkred"]
+    foot, top = pole.get_transform().transform(np.column_stack(pole.get_data()))
+    goal = ax.transData.transform([turned.frame.to_map(problem.goal.xy)])[0]
+    assert np.allclose(foot, goal)
+    assert abs(top[0] - foot[0]) < 1e-6 and top[1] - foot[1] > 5  # straight up on screen
+    (flag,) = [p for p in ax.patches if isinstance(p, MplPolygon)]
+    corners = flag.get_transform().transform(flag.get_xy())
+    assert max(corners[:, 0]) - foot[0] > 3  # it flies to the right
+    assert np.allclose(corners[:, 0].min(), foot[0])

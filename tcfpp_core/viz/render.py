@@ -425,10 +425,25 @@ def _draw_cable_start_goal(ax: Axes, problem: Problem) -> None:
     ax.plot(*s.xy, "o", color="tab:blue", ms=6, zorder=7)
     g = problem.goal
     pole = 0.8 * max(r, 0.3)
-    ax.plot([g.x, g.x], [g.y, g.y + pole], color="darkred", lw=1.5, zorder=7)
+    # The flag stands upright in the picture, which shows the map frame: its "up" and
+    # "right", written in the grid frame everything is drawn in, are the map frame's +y
+    # and +x turned back by the grid's yaw.
+    yaw = problem.map.frame.yaw
+    up = (math.sin(yaw), math.cos(yaw))
+    right = (math.cos(yaw), -math.sin(yaw))
+
+    def at(a: float, b: float) -> tuple[float, float]:
+        """The goal plus ``a`` pole lengths rightwards and ``b`` upwards."""
+        return (
+            g.x + pole * (a * right[0] + b * up[0]),
+            g.y + pole * (a * right[1] + b * up[1]),
+        )
+
+    top = at(0.0, 1.0)
+    ax.plot([g.x, top[0]], [g.y, top[1]], color="darkred", lw=1.5, zorder=7)
     ax.add_patch(
         MplPolygon(
-            [(g.x, g.y + pole), (g.x + 0.55 * pole, g.y + 0.78 * pole), (g.x, g.y + 0.56 * pole)],
+            [top, at(0.55, 0.78), at(0.0, 0.56)],
             closed=True,
             fc="red",
             ec="darkred",
