@@ -140,7 +140,8 @@ class PoseIn(_In):
 
 
 class CableIn(_In):
-    """The cable: base [m], length [m], and the deployed cable (Scenario 2) if any."""
+    """The cable: base [m], length [m], the deployed cable (Scenario 2) if any, and the
+    length of its simulated links if not the simulator's."""
 
     base: PointIn = Field(description="where the cable is fixed [x, y] [m]")
     length: Num = Field(gt=0, description="total cable length L [m]")
@@ -149,6 +150,12 @@ class CableIn(_In):
         max_length=5000,
         description="Scenario 2: the deployed cable, base first, robot last [m]; omitted: "
         "Scenario 1 (straight from the base)",
+    )
+    link_length: Num | None = Field(
+        default=None,
+        description="length ℓ [m] of one link of the cable as it is simulated (training, "
+        "tracking, a mission's driven legs), 0.01-5; omitted: the simulator's 0.2 m (the "
+        "paper's Eq. 6-7 use unit links, 1 m)",
     )
 
 

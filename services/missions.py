@@ -162,7 +162,9 @@ def _leg_task(
     if leg is not None and want_job:
         assert leg.goal is not None
         state = after.states[leg.start_state]
-        problem = state_problem(state, leg.goal, after.map, after.robot)
+        problem = state_problem(
+            state, leg.goal, after.map, after.robot, link_length=after.link_length
+        )
         job = (problem_to_dict(problem), reference_path_result(problem, limits=lim))
     answer = (plan.to_dict(), None if leg is None else leg.index, job)
     if after is budgeted:  # refused, and no open leg was closed: nothing to write

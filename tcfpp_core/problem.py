@@ -45,6 +45,7 @@ __all__ = [
     "DEFAULT_CLEARANCE",
     "DEFAULT_ROBOT_RADIUS",
     "ENDPOINT_TOLERANCE",
+    "LINK_LENGTH_RANGE",
     "MAX_OBSTACLES",
     "MAX_POLYGON_VERTICES",
     "Anchor",
@@ -86,6 +87,11 @@ MAX_CABLE_NODES = 5000
 
 ENDPOINT_TOLERANCE = 1e-6
 """Tolerance [m] for "the cable starts at the base" and for the clearance checks."""
+
+LINK_LENGTH_RANGE = (0.01, 5.0)
+"""Bounds [m] of the cable's link length ℓ (``cable.link_length`` and
+``SimParams.link_length``): shorter links make a cable of thousands of nodes, longer ones
+a chain too coarse to rest against an obstacle."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -355,11 +361,17 @@ class Cable:
         length: total cable length L_cable [m].
         nodes: the deployed cable as a polyline, base first, robot last (Scenario 2), or
             ``None`` when the cable runs straight from the base to the robot (Scenario 1).
+        link_length: the length ℓ [m] of one link of this cable as the simulator models
+            it (Eq. 6–7 of the paper use unit links), or ``None`` for the simulation
+            parameters' own (``SimParams.link_length``, 0.2 m). When given, it wins over
+            those parameters in every simulation of this problem: training, tracking and
+            a mission's driven legs.
     """
 
     base: Point
     length: float
     nodes: Polyline | None = None
+    link_length: float | None = None
 
     def polyline(self, robot: Point) -> Polyline:
         """The cable's current placement: ``nodes``, or the segment base→robot."""
@@ -620,7 +632,7 @@ def _first_crossed_obstacle(wmap: WorldMap, pts: Polyline) -> tuple[int, int] | 
 
 def _parse_cable(value: object, wmap: WorldMap, start: Pose, radius: float) -> Cable:
     obj = _require_mapping(value, "cable")
-    _reject_unknown(obj, {"base", "length", "nodes"}, "cable")
+    _reject_unknown(obj, {"base", "length", "nodes", "link_length"}, "cable")
     frame = wmap.frame
     base = frame.to_grid(parse_point(_get(obj, "base", "cable"), "cable.base"))
     length = _number(_get(obj, "length", "cable"), "cable.length", positive=True)
@@ -675,7 +687,15 @@ def _parse_cable(value: object, wmap: WorldMap, start: Pose, radius: float) -> C
             f"the deployed cable is {deployed:.3f} m long, more than cable.length {length:g} m",
             "cable.length",
         )
-    return Cable(base, length, nodes)
+    link: float | None = None
+    if obj.get("link_length") is not None:
+        link = _number(obj["link_length"], "cable.link_length")
+        lo, hi = LINK_LENGTH_RANGE
+        if not lo <= link <= hi:
+            raise InvalidProblem(
+                f"must be between {lo:g} and {hi:g} m, got {link:g}", "cable.link_length"
+            )
+    return Cable(base, length, nodes, link)
 
 
 def problem_from_dict(data: object, *, max_obstacles: int = MAX_OBSTACLES) -> Problem:
@@ -776,5 +796,7 @@ def problem_to_dict(problem: Problem) -> dict[str, Any]:
     }
     if problem.cable.nodes is not None:
         cable["nodes"] = [list(fr.to_map(p)) for p in problem.cable.nodes]
+    if problem.cable.link_length is not None:
+        cable["link_length"] = problem.cable.link_length
     out["cable"] = cable
     return out

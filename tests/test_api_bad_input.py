@@ -78,6 +78,8 @@ BAD_PROBLEMS = [
     ("goal inside an obstacle", _with("goal", {"x": 3.0, "y": 0.6}), "goal"),
     ("non-positive width", _with("map.width", 0.0), "map.width"),
     ("negative cable length", _with("cable.length", -2.0), "cable.length"),
+    ("cable links too long", _with("cable.link_length", 6.0), "cable.link_length"),
+    ("cable links not a number", _with("cable.link_length", "1 m"), "cable.link_length"),
     ("non-positive radius", _with("robot.radius", 0.0), "robot.radius"),
     (
         "rectangle min >= max",

@@ -381,3 +381,20 @@ def test_cors_allows_the_listed_origins_only(monkeypatch: pytest.MonkeyPatch) ->
         headers={"Origin": "https://evil.example.com", "Access-Control-Request-Method": "GET"},
     )
     assert denied.status_code == 400
+
+
+def test_an_evaluation_simulates_the_cables_own_links(client: TestClient) -> None:
+    problem = load_map_dict("dots-1")
+    path = [[1.5, 7.5], [2.8, 6.4], [12.2, 6.4], [13.5, 7.5]]
+    got = {}
+    for link in (None, 1.0):
+        if link is not None:
+            problem["cable"]["link_length"] = link
+        body = {"problem": problem, "path": path, "record_trace": True}
+        r = client.post("/v1/evaluations", json=body)
+        assert r.status_code == 200, r.text
+        got[link] = r.json()
+    assert got[None]["trace"]["link_length"] == 0.2
+    assert got[1.0]["trace"]["link_length"] == 1.0
+    gaps = np.hypot(*np.diff(np.array(got[1.0]["final_cable"]), axis=0).T)
+    assert gaps.max() == pytest.approx(1.0) and len(got[None]["final_cable"]) > 3 * len(gaps)

@@ -81,12 +81,18 @@ HARD = {
     "complex-15-s2": "edb76dcf045c8216",
 }
 """The harder Scenario 2 group's legs and the Scenario 1 maps they start from, frozen
-when they were generated, before any run on them."""
+when they were generated, before any run on them. The legs' files later gained the link
+length every run on them had always used (``cable.link_length``: 1 m); their hash is of
+the problem without it, so it shows that nothing else moved."""
 
 
-def content_hash(name: str) -> str:
-    """The first 16 hex digits of the SHA-256 of the bundled file's JSON, keys sorted."""
-    text = json.dumps(load_map_dict(name), sort_keys=True, separators=(",", ":"))
+def content_hash(name: str, *, without_link: bool = False) -> str:
+    """The first 16 hex digits of the SHA-256 of the bundled file's JSON, keys sorted
+    (with ``without_link``, of the file with ``cable.link_length`` left out)."""
+    data = load_map_dict(name)
+    if without_link:
+        data["cable"].pop("link_length", None)
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
 
 
@@ -107,7 +113,10 @@ def test_a_heldout_problem_keeps_its_content(name: str) -> None:
 
 @pytest.mark.parametrize("name", sorted(HARD))
 def test_a_hard_problem_keeps_its_content(name: str) -> None:
-    assert content_hash(name) == HARD[name]
+    assert content_hash(name, without_link=True) == HARD[name]
+    # the legs carry the paper's unit links; the maps they start from run with the default
+    link = load_map_dict(name)["cable"].get("link_length")
+    assert link == (1.0 if name.endswith("-s2") else None)
 
 
 def test_the_hard_problems_match_their_generator() -> None:

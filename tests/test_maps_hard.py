@@ -3,8 +3,6 @@ the paper's unit links, drags the deployed cable against obstacles on the way.""
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import pytest
 
 from tcfpp_core.geometry.polyline import path_length
@@ -12,7 +10,7 @@ from tcfpp_core.maps import load_problem
 from tcfpp_core.sim.evaluate import evaluate_path
 from tcfpp_core.sim.params import DEFAULT_SIM
 from tools.experiment.cases import COLLECTION_LINK, COLLECTIONS, RunSpec, build_specs
-from tools.experiment.run import pipeline_params
+from tools.experiment.run import pipeline_params, spec_problem
 from tools.mapgen.heldout import _QUIET_STEPS, HARD_LEG_RANGE, HARD_LINK, hard_leg_ok
 from tools.mapgen.scenario2 import _guide, _reference
 
@@ -34,7 +32,9 @@ def test_a_hard_leg_meets_the_rule_with_unit_links(name: str) -> None:
     assert route is not None and guide is not None
     lo, hi = HARD_LEG_RANGE
     assert lo <= path_length(route) <= hi
-    ev = evaluate_path(leg, guide, replace(DEFAULT_SIM, link_length=HARD_LINK), True)
+    assert leg.cable.link_length == HARD_LINK  # the file carries the group's links
+    ev = evaluate_path(leg, guide, DEFAULT_SIM, True)  # so the default tracking uses them
+    assert ev.trace is not None and ev.trace["link_length"] == HARD_LINK
     assert ev.metrics.reached_goal and ev.metrics.n_co_steps > 0
     assert ev.trace is not None
     assert not any(s["cable_obstacle"] for s in ev.trace["steps"][: _QUIET_STEPS + 1])
@@ -53,3 +53,16 @@ def test_every_run_on_the_hard_collection_uses_unit_links() -> None:
         spec = RunSpec(group, name, 0, learner="tcfpp-fast")
         assert spec.link_length is None
         assert pipeline_params(spec).track_sim.link_length == DEFAULT_SIM.link_length
+
+
+def test_a_run_simulates_its_own_links_whatever_the_file_says() -> None:
+    # the problem's links win over the simulation parameters', so a run's problem carries
+    # the run's links: a hard leg's own 1 m, a link-X variant's X on any collection
+    assert spec_problem(RunSpec("hard/s2-hard", HARD[0], 0)).cable.link_length == HARD_LINK
+    varied = RunSpec("hard/s2-hard", HARD[0], 0, variant="link-0.5")
+    assert spec_problem(varied).cable.link_length == 0.5
+    assert spec_problem(RunSpec("s2-dots", "dots-1-s2", 0)).cable.link_length is None
+    assert (
+        spec_problem(RunSpec("s2-dots", "dots-1-s2", 0, variant="link-1.0")).cable.link_length
+        == 1.0
+    )

@@ -257,3 +257,29 @@ def test_a_track_the_cable_cannot_have_allowed_is_refused() -> None:
         m.map, 0.0, m.state.base, onward[index][:2], concat(m.state.h_signature, h)
     )
     assert path_length(need) >= 12.0
+
+
+def test_a_mission_whose_cable_gives_its_links_drives_every_leg_with_them() -> None:
+    from tcfpp_core.sim.params import SimParams
+
+    body = mission_body()
+    body["cable"]["link_length"] = 1.0
+    unit = SimParams(link_length=1.0)
+    m = new_mission(body)
+    assert m.link_length == 1.0 and new_mission(mission_body()).link_length is None
+    m, plan, _ = request_leg(m, _goal(THREE_GOALS[0]))
+    assert plan.guide is not None
+    # taken as driven: the simulated tracking of the guide, with unit links
+    m, _, _ = request_leg(m, _goal(THREE_GOALS[1]))
+    ev = evaluate_path(load_problem("dots-1"), plan.guide, unit)
+    expected = advance(m.states[0], ev.track, m.map, m.robot, sim=unit)
+    assert m.states[1].nodes == expected.nodes
+    with_default = advance(m.states[0], ev.track, m.map, m.robot)
+    assert with_default.nodes != expected.nodes  # the links make a difference here
+    # reported: the driven poses replayed with unit links too
+    poses = poses_along(plan.guide)
+    reported = report_progress(new_mission(body), poses)
+    replayed = advance(reported.states[0], [tuple(p) for p in poses], m.map, m.robot, sim=unit)
+    assert reported.states[1].nodes == replayed.nodes
+    # and the next leg's problem (a leg's training job trains on it) carries them
+    assert mission_from_dict(m.to_dict()).link_length == 1.0

@@ -118,6 +118,22 @@ def test_scenario1_when_nodes_omitted_and_defaults() -> None:
     assert p.cable.deployed_length(p.start.xy) == pytest.approx(math.hypot(1.0, 4.0))
 
 
+def test_the_cable_may_give_its_own_link_length() -> None:
+    from tcfpp_core.problem import problem_to_dict
+
+    p = problem_from_dict(base())
+    assert p.cable.link_length is None
+    assert "link_length" not in problem_to_dict(p)["cable"]
+    for link in (0.01, 1, 5.0):
+        d = _set(base(), "cable.link_length", link)
+        p = problem_from_dict(d)
+        assert p.cable.link_length == link
+        assert problem_to_dict(p)["cable"]["link_length"] == link
+        assert problem_from_dict(problem_to_dict(p)) == p
+    # null is the same as leaving it out
+    assert problem_from_dict(_set(base(), "cable.link_length", None)).cable.link_length is None
+
+
 def test_non_convex_polygon_anchor_is_inside() -> None:
     # A U whose centroid (x = 1.5) lies in the notch; the anchor must be an interior point.
     d = base()
@@ -186,6 +202,12 @@ def test_start_exactly_one_radius_from_obstacle_is_accepted() -> None:
         ("robot.radius", math.inf, "robot.radius"),
         ("cable.length", math.inf, "cable.length"),
         ("cable.length", math.nan, "cable.length"),
+        ("cable.link_length", 0.0, "cable.link_length"),
+        ("cable.link_length", 0.005, "cable.link_length"),  # below 0.01 m
+        ("cable.link_length", 5.5, "cable.link_length"),  # above 5 m
+        ("cable.link_length", math.inf, "cable.link_length"),
+        ("cable.link_length", "1", "cable.link_length"),
+        ("cable.link_length", True, "cable.link_length"),
         ("start.x", math.nan, "start.x"),
         ("start.y", -math.inf, "start.y"),
         ("start.theta", math.nan, "start.theta"),

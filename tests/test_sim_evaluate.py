@@ -50,6 +50,22 @@ def test_straight_line_tracking_metrics_by_hand() -> None:
     assert math.isclose(m.final_pose[0], 11.8, abs_tol=1e-9)
 
 
+def test_a_cable_that_gives_its_own_link_length_is_simulated_with_it() -> None:
+    unit = _problem_dict()
+    unit["cable"]["link_length"] = 1.0
+    own = evaluate_path(problem_from_dict(unit), LINE, SimParams(link_length=0.5), True)
+    told = evaluate_path(_problem(), LINE, SimParams(link_length=1.0), True)
+    default = evaluate_path(_problem(), LINE, record_trace=True)
+    # the cable's 1 m links win over the parameters' 0.5 m: the same run as 1 m links
+    assert own.final_cable == told.final_cable
+    assert own.trace is not None and own.trace["link_length"] == 1.0
+    assert default.trace is not None and default.trace["link_length"] == 0.2
+    gaps = [math.dist(a, b) for a, b in zip(own.final_cable, own.final_cable[1:], strict=False)]
+    # 10.3 m of cable: ten whole links and the base link's remainder
+    assert len(own.final_cable) == 12 and max(gaps) == pytest.approx(1.0)
+    assert len(default.final_cable) > 50
+
+
 def test_cable_lying_on_an_edge_counts_every_step() -> None:
     box = [{"type": "rectangle", "min": [1.2, 4.0], "max": [1.4, 5.0]}]
     m = evaluate_path(_problem(obstacles=box), LINE).metrics

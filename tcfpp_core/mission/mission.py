@@ -57,6 +57,7 @@ from tcfpp_core.mission.state import (
 )
 from tcfpp_core.problem import Frame, Pose, Problem, Robot, WorldMap, problem_from_dict
 from tcfpp_core.sim.evaluate import evaluate_path
+from tcfpp_core.sim.params import DEFAULT_SIM, SimParams
 
 __all__ = [
     "LEG_STATUSES",
@@ -180,6 +181,20 @@ class Mission:
         return self.states[-1]
 
     @property
+    def link_length(self) -> float | None:
+        """The creation cable's own link length [m] (``cable.link_length``), or ``None``
+        for the simulator's: every leg's problem and driven cable uses it."""
+        cable = self.problem.get("cable")
+        value = cable.get("link_length") if isinstance(cable, Mapping) else None
+        return None if value is None else float(value)
+
+    @property
+    def sim(self) -> SimParams:
+        """The simulation parameters of the mission's cable (its own links, if given)."""
+        link = self.link_length
+        return DEFAULT_SIM if link is None else dataclasses.replace(DEFAULT_SIM, link_length=link)
+
+    @property
     def open_leg(self) -> Leg | None:
         """The last leg if it is planned or being driven."""
         if self.legs and self.legs[-1].status != "driven":
@@ -256,9 +271,9 @@ def _creation_problem(data: Mapping[str, Any]) -> Problem:
 
 
 def new_mission(data: object) -> Mission:
-    """A new mission from ``{"map", "robot"?, "cable": {"base", "length", "nodes"?},
-    "start": {"x", "y", "theta"?}, "planner"?: {HomotopyParams fields}, "name"?,
-    "description"?}``.
+    """A new mission from ``{"map", "robot"?, "cable": {"base", "length", "nodes"?,
+    "link_length"?}, "start": {"x", "y", "theta"?}, "planner"?: {HomotopyParams fields},
+    "name"?, "description"?}``.
 
     Raises:
         InvalidProblem: naming the field (``cable.nodes[3]``, ``start``, ...).
@@ -354,13 +369,16 @@ def drive_planned(mission: Mission) -> Mission:
     if leg.status == "driving" or leg.goal is None or not leg.guide:
         return _replace_leg(mission, dataclasses.replace(leg, status="driven"))
     state = mission.state
-    problem = state_problem(state, leg.goal, mission.map, mission.robot)
+    problem = state_problem(
+        state, leg.goal, mission.map, mission.robot, link_length=mission.link_length
+    )
     ev = evaluate_path(problem, leg.guide)
     after = advance(
         state,
         ev.track,
         mission.map,
         mission.robot,
+        sim=mission.sim,
         max_expansions=mission.planner.max_expansions,
     )
     report = Report("assumed", ev.track, False, len(mission.states), ev.metrics.termination)
@@ -455,6 +473,7 @@ def report_progress(
         mission.map,
         mission.robot,
         measured_cable=cable,
+        sim=mission.sim,
         max_expansions=mission.planner.max_expansions,
     )
     index = len(mission.states)

@@ -203,9 +203,16 @@ def initial_state(problem: Problem, *, max_expansions: int = DEFAULT_MAX_EXPANSI
     )
 
 
-def state_problem(state: CableState, goal: Pose, wmap: WorldMap, robot: Robot) -> Problem:
-    """The planning problem of the next leg: from the state's pose, with its cable, to
-    ``goal``.
+def state_problem(
+    state: CableState,
+    goal: Pose,
+    wmap: WorldMap,
+    robot: Robot,
+    *,
+    link_length: float | None = None,
+) -> Problem:
+    """The planning problem of the next leg: from the state's pose, with its cable (links
+    of ``link_length`` [m] when the mission's cable gives its own), to ``goal``.
 
     Raises:
         InvalidProblem: the goal is not a free position of the robot (field ``goal``).
@@ -214,7 +221,7 @@ def state_problem(state: CableState, goal: Pose, wmap: WorldMap, robot: Robot) -
         map=wmap,
         start=state.pose,
         goal=goal,
-        cable=Cable(state.base, state.length, state.nodes),
+        cable=Cable(state.base, state.length, state.nodes, link_length),
         robot=robot,
     )
     # One validation path for every problem (goal clearance, the cable's rules).

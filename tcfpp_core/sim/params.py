@@ -8,18 +8,19 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from typing import Any
 
 from tcfpp_core._params import params_from_overrides
 from tcfpp_core.exceptions import InvalidOption
+from tcfpp_core.problem import LINK_LENGTH_RANGE, Cable
 
 __all__ = ["DEFAULT_SIM", "SimParams", "sim_params_from_dict"]
 
 
 _UPPER = {
     "dt": 1.0,
-    "link_length": 5.0,
+    "link_length": LINK_LENGTH_RANGE[1],
     "attach_offset": 10.0,
     "goal_tolerance": 10.0,
     "lookahead": 100.0,
@@ -28,7 +29,7 @@ _UPPER = {
     "turn_in_place_angle": math.pi,
     "time_limit": 3600.0,
 }
-_MIN_LINK = 0.01
+_MIN_LINK = LINK_LENGTH_RANGE[0]
 
 
 @dataclass(frozen=True, slots=True)
@@ -39,7 +40,8 @@ class SimParams:
         dt: time step Δt [s] of the velocity motion model, Eq. 5 (paper §6.2: 0.1 s).
         link_length: length ℓ [m] of one cable link. The paper's Eq. 6–7 use unit links in
             an arbitrary unit; ℓ restores the scale. 0.2 m matches the 0.2 m state grid
-            of §6.1.
+            of §6.1. A problem whose cable gives its own (``cable.link_length``) is
+            simulated with that one (:meth:`for_cable`).
         attach_offset: distance [m] behind the robot centre of the cable attachment point
             (node N−1, "the rear side of the robot", Fig. 4). ``None`` means the robot
             radius, i.e. on the rear of the disc.
@@ -98,6 +100,13 @@ class SimParams:
     def attach_distance(self, radius: float) -> float:
         """The attachment offset [m] for a robot of ``radius`` [m]."""
         return radius if self.attach_offset is None else self.attach_offset
+
+    def for_cable(self, cable: Cable) -> SimParams:
+        """These parameters for simulating ``cable``: with its own link length when it
+        gives one, which wins over :attr:`link_length`."""
+        if cable.link_length is None or cable.link_length == self.link_length:
+            return self
+        return replace(self, link_length=cable.link_length)
 
     def to_dict(self) -> dict[str, Any]:
         """The parameters as a JSON object."""

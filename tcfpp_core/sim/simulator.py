@@ -128,7 +128,8 @@ class TetheredSim:
 
     Args:
         problem: the planning problem; its start pose and cable are the initial state.
-        params: simulation parameters.
+        params: simulation parameters (with the cable's own link length when it gives
+            one: :meth:`SimParams.for_cable`; ``self.params`` holds what is simulated).
 
     The initial cable is ``problem.cable_polyline`` with its last point replaced by the
     attachment point (Scenario 1: the straight segment base → attachment point), resampled
@@ -137,6 +138,7 @@ class TetheredSim:
 
     def __init__(self, problem: Problem, params: SimParams = DEFAULT_SIM) -> None:
         self.problem = problem
+        params = params.for_cable(problem.cable)  # the cable's own links win
         self.params = params
         self.radius = float(problem.robot.radius)
         self.offset = float(params.attach_distance(self.radius))

@@ -216,7 +216,9 @@ def test_picture_tenants_and_bad_input(make_client: Any) -> None:
 
 
 def test_a_leg_can_start_a_training_job(client: Any) -> None:
-    mid = _create(client, mission_body())["id"]
+    body = mission_body()
+    body["cable"]["link_length"] = 1.0  # the job's problem keeps the cable's own links
+    mid = _create(client, body)["id"]
     train = {"total_timesteps": 1000, "learning_starts": 200, "net_arch": [16], "seed": 0}
     leg = _leg(client, mid, THREE_GOALS[0], train=train)
     job = leg["training_job"]
@@ -224,6 +226,7 @@ def test_a_leg_can_start_a_training_job(client: Any) -> None:
     record = client.get(f"/v1/training-jobs/{job['id']}").json()
     assert record["problem"]["goal"] == {"x": THREE_GOALS[0][0], "y": THREE_GOALS[0][1]}
     assert record["problem"]["cable"]["nodes"] == [[0.75, 5.25], [1.5, 7.5]]
+    assert record["problem"]["cable"]["link_length"] == 1.0
     got = client.get(f"/v1/missions/{mid}").json()
     assert got["legs"][0]["training_job"]["id"] == job["id"]
     client.delete(f"/v1/training-jobs/{job['id']}")

@@ -81,6 +81,19 @@ def with_link(params: Any, link: float) -> Any:
     )
 
 
+def spec_problem(spec: RunSpec) -> Any:
+    """The run's problem: its bundled file, with the run's cable links when it sets them
+    (a problem's own ``cable.link_length`` wins over the simulation parameters', so a
+    ``link-X`` variant must set both)."""
+    from tcfpp_core.maps import load_problem
+
+    problem = load_problem(spec.map_name)
+    link = spec.link_length
+    if link is None or problem.cable.link_length == link:
+        return problem
+    return replace(problem, cable=replace(problem.cable, link_length=link))
+
+
 def pipeline_params(spec: RunSpec) -> Any:
     """The pipeline settings of a run: the learner's preset, the budget and the variant's
     reward, link length or guide margin."""
@@ -104,7 +117,6 @@ def guide_row(spec: RunSpec) -> dict[str, Any]:
     its tracking settings; the same as the row :func:`run_spec` writes, without training.
     For the runs recorded before the guide had a row of its own."""
     from tcfpp_core.learning.pipeline import _prepare
-    from tcfpp_core.maps import load_problem
 
     params = pipeline_params(spec)
     base = {
@@ -117,7 +129,7 @@ def guide_row(spec: RunSpec) -> dict[str, Any]:
         "method": "guide",
     }
     try:
-        problem = load_problem(spec.map_name)
+        problem = spec_problem(spec)
         prep = _prepare(problem, params)
         row = dict(base, scenario=problem.scenario)
         row.update(_metrics_row(problem, prep.guide, params.track_sim))
@@ -132,7 +144,6 @@ def run_spec(spec: RunSpec, out_dir: Path, policy_dir: Path) -> tuple[list[dict[
     from tcfpp_core.baselines.dijkstra import homotopic_dijkstra
     from tcfpp_core.baselines.voronoi import homotopic_voronoi
     from tcfpp_core.learning.pipeline import train_and_plan
-    from tcfpp_core.maps import load_problem
 
     base = {
         "key": spec.key,
@@ -145,7 +156,7 @@ def run_spec(spec: RunSpec, out_dir: Path, policy_dir: Path) -> tuple[list[dict[
     rows: list[dict[str, Any]] = []
     record: dict[str, Any] = {"key": spec.key, "map": spec.map_name, "paths": {}}
     try:
-        problem = load_problem(spec.map_name)
+        problem = spec_problem(spec)
         base["scenario"] = problem.scenario
         params = pipeline_params(spec)
         t0 = time.monotonic()

@@ -306,6 +306,9 @@ def _hard(i: int) -> tuple[dict[str, Any], dict[str, Any]]:
             s2 = _hard_leg(i, s1, hard_leg_ok, note=note)
         except TcfppError:
             continue
+        # the file carries the links the group is defined with, so that every simulation
+        # of it (the service's training and tracking included) uses them
+        s2["cable"]["link_length"] = HARD_LINK
         return s1, s2
     raise RuntimeError(f"no harder leg for complex-{i}")  # pragma: no cover
 
