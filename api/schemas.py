@@ -18,6 +18,7 @@ from api.responses import (
     TrainingParamsOut,
     TrainingProgressOut,
 )
+from tcfpp_core.problem import LINK_LENGTH_RANGE
 
 __all__ = [
     "JOB_EVENTS",
@@ -153,6 +154,8 @@ class CableIn(_In):
     )
     link_length: Num | None = Field(
         default=None,
+        ge=LINK_LENGTH_RANGE[0],
+        le=LINK_LENGTH_RANGE[1],
         description="length ℓ [m] of one link of the cable as it is simulated (training, "
         "tracking, a mission's driven legs), 0.01-5; omitted: the simulator's 0.2 m (the "
         "paper's Eq. 6-7 use unit links, 1 m)",

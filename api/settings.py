@@ -46,6 +46,12 @@ class ApiSettings(ServiceSettings):
         ge=2,
         description="Most points of a deployed cable; more get 422 limit-exceeded.",
     )
+    max_cable_links: int = Field(
+        default=PlanningLimits.max_cable_links,
+        ge=10,
+        description="Most links of a simulated cable (cable.length over cable.link_length, "
+        "else over the simulator's 0.2 m); more get 422 limit-exceeded.",
+    )
     max_grid_cells: int = Field(
         default=PlanningLimits.max_grid_cells,
         ge=1,
@@ -179,6 +185,7 @@ class ApiSettings(ServiceSettings):
         return PlanningLimits(
             max_total_vertices=self.max_total_vertices,
             max_cable_nodes=self.max_cable_nodes,
+            max_cable_links=self.max_cable_links,
             max_grid_cells=self.max_grid_cells,
             max_search_bytes=self.max_search_bytes,
             deadline_s=self.plan_deadline_s,

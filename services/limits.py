@@ -13,9 +13,10 @@ API answers with 422 ``limit-exceeded``. What is left is bounded inside the sear
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeGuard
 
 from tcfpp_core.exceptions import LimitExceeded
+from tcfpp_core.sim.params import DEFAULT_SIM
 
 __all__ = ["PlanningLimits", "check_candidates", "check_problem", "is_light", "problem_size"]
 
@@ -42,6 +43,10 @@ class PlanningLimits:
             ``light_max_cable_nodes`` cable points and the default method run in the light
             lane; others in the heavy one.
         light_max_cable_nodes: see ``light_max_vertices``.
+        max_cable_links: links of the simulated cable, ``cable.length`` over its link
+            length (``cable.link_length``, else the simulator's 0.2 m): what one step of
+            every simulation of the problem (tracking, training, a mission's legs) may
+            have to move. 20,000 is a 4 km cable at 0.2 m, 200 m at 1 cm.
     """
 
     max_total_vertices: int = 4096
@@ -53,6 +58,12 @@ class PlanningLimits:
     deadline_s: float = 10.0
     light_max_vertices: int = 256
     light_max_cable_nodes: int = 200
+    max_cable_links: int = 20_000
+
+
+def _number(value: object) -> TypeGuard[int | float]:
+    # the meaning of a field (a finite number, in range) is the core's to check
+    return isinstance(value, int | float) and not isinstance(value, bool)
 
 
 def _len(value: object) -> int:
@@ -94,6 +105,19 @@ def check_problem(data: dict[str, Any], limits: PlanningLimits, *, where: str = 
             f"{pre}cable.nodes",
             limit="max_cable_nodes",
         )
+    cable = data.get("cable")
+    if isinstance(cable, dict):
+        length, own = cable.get("length"), cable.get("link_length")
+        link = DEFAULT_SIM.link_length if own is None else own
+        if _number(length) and _number(link) and link > 0 and length > 0:
+            links = length / link
+            if not links <= limits.max_cable_links:
+                raise LimitExceeded(
+                    f"a {length:g} m cable of {link:g} m links has {links:.3g} links; at "
+                    f"most {limits.max_cable_links} are accepted (limit max_cable_links)",
+                    f"{pre}cable.link_length" if own is not None else f"{pre}cable.length",
+                    limit="max_cable_links",
+                )
     wmap = data.get("map")
     if isinstance(wmap, dict):
         w, h = wmap.get("width"), wmap.get("height")

@@ -195,3 +195,29 @@ def test_a_full_lane_answers_503_with_retry_after() -> None:
         assert c.post("/v1/reference-paths", json=DOTS).status_code == 200
         t.join(120)
         assert first["r"].status_code in (200, 422)
+
+
+def test_simulated_cable_links_over_the_limit(client: TestClient) -> None:
+    from services.limits import PlanningLimits
+
+    assert PlanningLimits().max_cable_links == 20_000
+    fine = copy.deepcopy(DOTS)
+    fine["cable"]["length"] = 150.0
+    fine["cable"]["link_length"] = 0.01  # 15,000 links: within
+    assert client.post("/v1/reference-paths", json=fine).status_code == 200
+    fine["cable"]["length"] = 250.0  # 25,000 links
+    _limit(client.post("/v1/reference-paths", json=fine), "max_cable_links", "cable.link_length")
+    body = {"problem": fine, "path": [[1.5, 7.5], [2.0, 7.5]]}
+    _limit(
+        client.post("/v1/evaluations", json=body), "max_cable_links", "problem.cable.link_length"
+    )
+    # with the simulator's 0.2 m links it is the length that is too long
+    long = copy.deepcopy(DOTS)
+    long["cable"]["length"] = 4001.0
+    _limit(client.post("/v1/reference-paths", json=long), "max_cable_links", "cable.length")
+    long["cable"]["link_length"] = 1.0  # 4,001 links of 1 m
+    assert client.post("/v1/reference-paths", json=long).status_code == 200
+    short = copy.deepcopy(DOTS)
+    short["cable"]["length"] = 21.0  # 105 links of 0.2 m
+    with _app(max_cable_links=100) as small:  # TCFPP_MAX_CABLE_LINKS
+        _limit(small.post("/v1/reference-paths", json=short), "max_cable_links", "cable.length")

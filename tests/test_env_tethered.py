@@ -239,3 +239,22 @@ def test_random_rollouts_on_a_scenario2_map_keep_the_contract() -> None:
         if terminated or truncated:
             env.reset()
     assert seen_contact  # the deployed cable is met on the way
+
+
+def test_the_environment_simulates_and_reports_the_cables_own_links() -> None:
+    import dataclasses
+
+    plain = _problem()
+    unit = dataclasses.replace(plain, cable=dataclasses.replace(plain.cable, link_length=1.0))
+    ref = [(2.0, 2.0), (8.0, 8.0)]
+    env = TetheredRobotEnv(unit, ref, sim=SimParams(link_length=0.5))
+    assert env.sim_params.link_length == 1.0  # what a policy's metadata records
+    assert (
+        TetheredRobotEnv(plain, ref, sim=SimParams(link_length=0.5)).sim_params.link_length == 0.5
+    )
+    env.reset(seed=0)
+    for _ in range(40):
+        env.step(STRAIGHT)
+    sim = env.unwrapped._sim
+    gaps = np.hypot(*np.diff(sim.nodes[1 : sim.n], axis=0).T)
+    assert gaps.max() == pytest.approx(1.0)

@@ -281,5 +281,7 @@ def test_a_mission_whose_cable_gives_its_links_drives_every_leg_with_them() -> N
     reported = report_progress(new_mission(body), poses)
     replayed = advance(reported.states[0], [tuple(p) for p in poses], m.map, m.robot, sim=unit)
     assert reported.states[1].nodes == replayed.nodes
-    # and the next leg's problem (a leg's training job trains on it) carries them
+    default = advance(reported.states[0], [tuple(p) for p in poses], m.map, m.robot)
+    assert default.nodes != replayed.nodes
+    # and the stored mission keeps them
     assert mission_from_dict(m.to_dict()).link_length == 1.0

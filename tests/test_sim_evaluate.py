@@ -185,6 +185,24 @@ def test_cli_simulate_bad_path_exits_2_with_one_line(
     assert main(["simulate", str(prob), "--path", str(path)]) == 2
 
 
+def test_cli_simulate_refuses_links_that_differ_from_the_cables_own(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    data = _problem_dict()
+    data["cable"]["link_length"] = 1.0
+    prob, path, params = tmp_path / "p.json", tmp_path / "path.json", tmp_path / "s.json"
+    prob.write_text(json.dumps(data))
+    path.write_text(json.dumps({"path": LINE}))
+    params.write_text(json.dumps({"link_length": 0.5}))
+    args = ["simulate", str(prob), "--path", str(path), "--params", str(params)]
+    assert main(args) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err.count("\n") == 1 and "link_length" in captured.err
+    params.write_text(json.dumps({"link_length": 1.0, "speed": 0.5}))  # the same: fine
+    assert main(args) == 0
+    assert json.loads(capsys.readouterr().out)["reached_goal"] is True
+
+
 def test_long_runs_are_bounded_and_their_trace_is_strided() -> None:
     # a 200-point zigzag: ~2.4 km of path, so the default time limit is capped at 3600 s
     zigzag = [(1.0 + 12.0 * (i % 2), 5.0) for i in range(200)]

@@ -101,9 +101,9 @@ class TetheredRobotEnv(gym.Env[np.ndarray, np.int64]):
         self.problem = problem
         self.reference_path = ref
         self.reward_params = reward
-        self.sim_params = sim
+        self.sim_params = sim.for_cable(problem.cable)  # what is simulated: the cable's links win
         self.use_reference = bool(use_reference)
-        self._sim = TetheredSim(problem, sim)
+        self._sim = TetheredSim(problem, self.sim_params)
         r = problem.robot.radius
         self.waypoints: FloatArray = resample_polyline(ref, reward.waypoint_spacing)
         self.n_ref = int(self.waypoints.shape[0])

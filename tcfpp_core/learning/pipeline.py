@@ -886,7 +886,8 @@ def replay_policy(policy_path: Path | str, problem: Problem | None = None) -> Pl
     Args:
         policy_path: a zip written by :func:`train_and_plan`.
         problem: the problem to plan; ``None`` replays the one it was trained on (the
-            result then equals the training run's plan).
+            result then equals the training run's plan). A problem whose cable gives no
+            link length of its own gets the trained problem's, if that one gave one.
 
     Raises:
         InvalidOption: the zip has no metadata of this format (field ``policy``).
@@ -900,8 +901,13 @@ def replay_policy(policy_path: Path | str, problem: Problem | None = None) -> Pl
             f"not a policy of format {FORMAT} (train it again with this version)", "policy"
         )
     params = PipelineParams.from_dict(meta["pipeline"])
+    trained = problem_from_dict(meta["problem"])
     if problem is None:
-        problem = problem_from_dict(meta["problem"])
+        problem = trained
+    elif problem.cable.link_length is None and trained.cable.link_length is not None:
+        problem = replace(
+            problem, cable=replace(problem.cable, link_length=trained.cable.link_length)
+        )
     prep = _prepare(problem, params)
     model = DQN.load(str(policy_path), device="cpu")
     source = str(meta.get("stored_weights") or "final")
