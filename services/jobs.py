@@ -244,8 +244,9 @@ def submit_job(
         InfeasibleGoal: the goal cannot be reached with this cable (field ``problem.goal``).
         IdempotencyMismatch, QueueFull, Unavailable.
     """
-    fingerprint = body_hash(body)
     key_hash = _key_hash(idempotency_key) if idempotency_key else None
+    # the body's fingerprint is stored, and so needed, only beside an Idempotency-Key
+    fingerprint = body_hash(body) if key_hash else ""
     replayed = _replay(ctx, tenant, body, key_hash)
     if replayed is not None:
         return replayed, False
