@@ -179,3 +179,25 @@ def test_pipeline_params_round_trip_and_name_bad_fields() -> None:
     with pytest.raises(InvalidOption) as exc:
         PipelineParams.from_dict({"train_sim": {"goal_tolerance": -1}})
     assert exc.value.field == "pipeline.train_sim.goal_tolerance"
+
+
+def test_a_replay_keeps_the_trained_cables_link_length(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from dataclasses import replace
+
+    from tcfpp_core.learning import pipeline
+
+    linked = replace(ROOM, cable=replace(ROOM.cable, link_length=0.5))
+    plan = train_and_plan(linked, UNTRAINED, seed=0, out_path=tmp_path / "p")
+    assert read_policy_metadata(plan.policy_path)["problem"]["cable"]["link_length"] == 0.5
+    planned: list[Any] = []
+    prepare = pipeline._prepare
+    monkeypatch.setattr(
+        pipeline,
+        "_prepare",
+        lambda problem, params: planned.append(problem) or prepare(problem, params),
+    )
+    replay_policy(plan.policy_path, ROOM)  # gives no link length: the trained one is kept
+    replay_policy(plan.policy_path, replace(ROOM, cable=replace(ROOM.cable, link_length=0.25)))
+    assert [p.cable.link_length for p in planned] == [0.5, 0.25]
