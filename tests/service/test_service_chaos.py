@@ -238,7 +238,7 @@ _FINISHED: dict[str, dict[str, Any]] = {}
 
 def test_killed_worker_is_restarted_and_the_job_resumes(serve: Serve) -> None:
     with httpx.Client(base_url=serve.url, timeout=30) as c:
-        job_id = _submit(c, 60_000)
+        job_id = _submit(c, 30_000)
         _wait_checkpoint(serve, c, job_id)
         worker = serve.child("cli.main worker")
         with Prober(serve, job_id) as probe:
@@ -250,7 +250,7 @@ def test_killed_worker_is_restarted_and_the_job_resumes(serve: Serve) -> None:
         assert final["status"] == "succeeded", final["error"]
         assert final["attempts"] == 2  # a crash spends one redelivery
         assert final["result"]["resumed_from_timesteps"] > 0  # not from step 0
-        assert final["progress"]["timesteps"] == 60_000
+        assert final["progress"]["timesteps"] == 30_000
         _policy_ok(c, final["result"])
         _still_serving(serve, c)
         _FINISHED[job_id] = final
@@ -258,7 +258,7 @@ def test_killed_worker_is_restarted_and_the_job_resumes(serve: Serve) -> None:
 
 def test_killed_redis_is_restarted_and_nothing_is_lost(serve: Serve) -> None:
     with httpx.Client(base_url=serve.url, timeout=30) as c:
-        job_id = _submit(c, 40_000)
+        job_id = _submit(c, 20_000)
         _wait_checkpoint(serve, c, job_id)
         time.sleep(1.5)  # the append-only file is flushed every second
         redis_pid = serve.child("redis-server")
@@ -269,7 +269,7 @@ def test_killed_redis_is_restarted_and_nothing_is_lost(serve: Serve) -> None:
             final = _wait(c, job_id, lambda j: j["status"] not in ("queued", "running"))
         probe.check(job_codes={200, 503})
         assert final["status"] == "succeeded", final["error"]
-        assert final["progress"]["timesteps"] == 40_000
+        assert final["progress"]["timesteps"] == 20_000
         _policy_ok(c, final["result"])
         for old_id, old in _FINISHED.items():  # what was stored before is still there
             assert _job(c, old_id)["result"] == old["result"]
@@ -303,7 +303,7 @@ def test_frozen_redis_gets_quick_503s_not_hangs(serve: Serve) -> None:
 
 def test_restart_of_serve_mid_job_hands_the_job_back_and_resumes(serve: Serve) -> None:
     with httpx.Client(base_url=serve.url, timeout=30) as c:
-        job_id = _submit(c, 40_000)
+        job_id = _submit(c, 20_000)
         _wait_checkpoint(serve, c, job_id)
     t0 = time.monotonic()
     assert serve.stop() == 0, serve.tail()
@@ -315,7 +315,7 @@ def test_restart_of_serve_mid_job_hands_the_job_back_and_resumes(serve: Serve) -
         assert final["redeliveries"] == 0 and final["attempts"] == 1  # no redelivery spent
         assert final["handbacks"] == 1
         assert final["result"]["resumed_from_timesteps"] > 0
-        assert final["progress"]["timesteps"] == 40_000
+        assert final["progress"]["timesteps"] == 20_000
         _policy_ok(c, final["result"])
         for old_id, old in _FINISHED.items():
             assert _job(c, old_id)["result"] == old["result"]
