@@ -13,6 +13,7 @@ import math
 import subprocess
 import sys
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -421,7 +422,11 @@ def test_a_trained_plan_on_a_turned_origin_is_answered_in_the_map_frame(tmp_path
     problem = problem_from_dict(_turned_problem(PILLAR_GOALS[0]))
     reference = compute_reference_path(problem).to_dict()["reference_path"]
     out = tmp_path / "p.zip"
-    plan = train_and_plan(problem, preset_params("fast", {"total_timesteps": 1000}), out_path=out)
+    fast = preset_params("fast", {"total_timesteps": 1000})
+    # the answer's frame is the point here, not the plan's quality: a short pre-training
+    assert fast.fast is not None
+    params = replace(fast, fast=replace(fast.fast, pretrain_steps=500, dagger_rounds=1))
+    plan = train_and_plan(problem, params, out_path=out)
     answer = plan.to_dict()
     assert np.allclose(answer["reference_path"], reference, atol=1e-9)
     for key in ("planned_path", "guide_path", "training_path"):
