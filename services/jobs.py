@@ -24,7 +24,6 @@ from services.planning import parse_problem, reference_path_result
 from tcfpp_core.exceptions import InfeasibleGoal, InvalidOption, InvalidProblem
 from tcfpp_core.learning.params import DQNParams
 from tcfpp_core.learning.presets import DEFAULT_PRESET, preset_params
-from tcfpp_core.problem import Problem
 
 __all__ = [
     "body_hash",
@@ -149,18 +148,20 @@ def _check_training(
     return params, seed
 
 
-def _precheck(ctx: ServiceContext, tenant: str, body: dict[str, Any], max_active: int) -> Problem:
+def _precheck(
+    ctx: ServiceContext, tenant: str, body: dict[str, Any], max_active: int
+) -> tuple[DQNParams, int]:
     """What :func:`submit_job` refuses, checked before the reference path is planned: the
     problem (parsed, naming the field), the training options, the policy quota and the
-    tenant's room for one more job. Returns the parsed problem."""
-    problem = parse_problem(
+    tenant's room for one more job. Returns the training's parameters and seed."""
+    parse_problem(
         body.get("problem"),  # type: ignore[arg-type]
         max_obstacles=ctx.settings.max_obstacles,
         where="problem",
     )
-    _check_training(ctx, tenant, body)
+    checked = _check_training(ctx, tenant, body)
     ctx.jobs.check_room(tenant, max_active)
-    return problem
+    return checked
 
 
 def _reference_task(data: dict[str, Any], max_obstacles: int, limits: PlanningLimits) -> Any:
@@ -202,19 +203,11 @@ async def submit_planned(
     if not isinstance(data, dict):
         raise InvalidProblem("must be an object", "problem")
     check_problem(data, limits, where="problem")
-    problem = await asyncio.to_thread(_precheck, ctx, tenant, body, max_active)
+    params, seed = await asyncio.to_thread(_precheck, ctx, tenant, body, max_active)
     light = is_light(data, limits)
     ref = await compute(light, _reference_task, data, ctx.settings.max_obstacles, limits)
     return await asyncio.to_thread(
-        submit_job,
-        ctx,
-        dispatcher,
-        tenant=tenant,
-        body=body,
-        idempotency_key=idempotency_key,
-        max_active=max_active,
-        reference=ref,
-        problem=problem,
+        _record_and_publish, ctx, dispatcher, tenant, body, key_hash, max_active, params, seed, ref
     )
 
 
@@ -227,14 +220,12 @@ def submit_job(
     idempotency_key: str | None,
     max_active: int,
     reference: Any | None = None,
-    problem: Problem | None = None,
 ) -> tuple[dict[str, Any], bool]:
     """Validate, plan the reference path, record the job and publish it.
 
     ``reference`` is the problem's ``ReferencePathResult`` when the caller has already
-    computed it in a planning lane (:func:`submit_planned`'s, a mission leg's), within the
-    service's planning limits; else it is computed here, in this process and without a
-    budget. ``problem`` is ``body["problem"]`` already parsed, if the caller has it.
+    computed it in a planning lane (a mission leg's), within the service's planning
+    limits; else it is computed here, in this process and without a budget.
 
     Returns:
         ``(job view, created)``; ``created`` is false when an Idempotency-Key replays.
@@ -245,19 +236,35 @@ def submit_job(
         IdempotencyMismatch, QueueFull, Unavailable.
     """
     key_hash = _key_hash(idempotency_key) if idempotency_key else None
-    # the body's fingerprint is stored, and so needed, only beside an Idempotency-Key
-    fingerprint = body_hash(body) if key_hash else ""
     replayed = _replay(ctx, tenant, body, key_hash)
     if replayed is not None:
         return replayed, False
-    if problem is None:
-        problem = parse_problem(
-            body.get("problem"),  # type: ignore[arg-type]
-            max_obstacles=ctx.settings.max_obstacles,
-            where="problem",
-        )
+    problem = parse_problem(
+        body.get("problem"),  # type: ignore[arg-type]
+        max_obstacles=ctx.settings.max_obstacles,
+        where="problem",
+    )
     params, seed = _check_training(ctx, tenant, body)
     ref = reference if reference is not None else reference_path_result(problem)
+    return _record_and_publish(
+        ctx, dispatcher, tenant, body, key_hash, max_active, params, seed, ref
+    )
+
+
+def _record_and_publish(
+    ctx: ServiceContext,
+    dispatcher: Dispatcher,
+    tenant: str,
+    body: dict[str, Any],
+    key_hash: str | None,
+    max_active: int,
+    params: DQNParams,
+    seed: int,
+    ref: Any,
+) -> tuple[dict[str, Any], bool]:
+    """The last steps of a submission, once its body is checked and its reference path
+    ``ref`` planned: refuse an unreachable goal, record the job (atomically with its
+    Idempotency-Key and the tenant's job cap) and publish it."""
     if not ref.feasible or ref.reference_path is None:
         raise InfeasibleGoal(
             ref.to_dict().get("message")
@@ -275,7 +282,8 @@ def submit_job(
         reference=ref.to_dict(),
         time_limit_s=time_limit,
         idempotency_key_hash=key_hash,
-        body_hash=fingerprint,
+        # the body's fingerprint is stored, and so needed, only beside an Idempotency-Key
+        body_hash=body_hash(body) if key_hash else "",
         max_active=max_active,
     )
     if created:
