@@ -263,7 +263,7 @@ class TrainingIn(_In):
     total_timesteps: Int | None = Field(
         default=None,
         description="training budget [environment steps]; default the preset's "
-        "(fast 20000, else 300000)",
+        "(fast 40000, else 300000)",
     )
     seed: Int | None = Field(default=None, description="seeds everything; default 0")
     learning_rate: Num | None = Field(default=None, description="Adam learning rate; 1e-3")

@@ -27,13 +27,17 @@ tracking alike, as in the harness.
 ``--jsonl`` keeps every run and makes the benchmark resumable: runs already in the file
 (same collection, problem, seed and preset) are not run again but count in the summary.
 ``--timesteps N`` changes the preset's step budget (to ask whether a larger one helps);
-such runs are recorded under the preset's name with ``@N`` appended.
+such runs are recorded under the preset's name with ``@N`` appended. ``--previous`` runs
+the fast preset with its earlier settings (a budget of 20,000 steps with ε decaying over
+30 % of it, a check every 1,000 steps; recorded as ``fast-20k``), to compare the two on
+the same problems and machine.
 
     ./dev bench fast_preset [--collections frozen heldout] [--seeds 0 1] [--preset fast]
-        [--maps dots-1 ...] [--timesteps N] [--jsonl runs.jsonl]
+        [--maps dots-1 ...] [--timesteps N | --previous] [--jsonl runs.jsonl]
 
 Collections: ``frozen`` (the 20 problems of Table 2), ``heldout`` (20 problems of the same
-generators with new seeds), ``hard`` (the harder Scenario 2 group). Run it on an idle
+generators with new seeds), ``fresh`` (20 more, new seeds again), ``hard`` (the harder
+Scenario 2 group). Run it on an idle
 machine: the wall times are the figures.
 """
 
@@ -56,6 +60,14 @@ from tools.experiment.cases import COLLECTION_LINK, COLLECTIONS
 from tools.experiment.run import with_link
 
 TARGETS = {"median_s": 30.0, "p95_s": 90.0, "reached": 0.95, "no_worse": 0.95}
+
+
+def previous_fast(params: PipelineParams) -> PipelineParams:
+    """The fast preset's earlier settings: 20,000 steps, ε over 30 % of them, a check
+    every 1,000 steps (the present ones: 40,000, 15 %, 500)."""
+    assert params.fast is not None
+    dqn = replace(params.dqn, total_timesteps=20_000, exploration_fraction=0.3)
+    return replace(params, dqn=dqn, fast=replace(params.fast, check_interval=1_000))
 
 
 def _summary(label: str, runs: list[dict]) -> None:
@@ -99,10 +111,21 @@ def main() -> None:
     ap.add_argument("--preset", default="fast", choices=sorted(PRESETS))
     ap.add_argument("--maps", nargs="+", default=None, help="only these problem names")
     ap.add_argument("--timesteps", type=int, default=None, help="the preset's step budget")
+    ap.add_argument(
+        "--previous", action="store_true", help="the fast preset's earlier settings"
+    )
     ap.add_argument("--jsonl", default=None, help="also append every run to this file")
     args = ap.parse_args()
     params = preset_params(args.preset)
     preset = args.preset
+    if args.previous:
+        if args.preset != "fast" or args.timesteps is not None:
+            print(
+                "fast_preset: --previous: only with --preset fast and without --timesteps",
+                file=sys.stderr,
+            )
+            sys.exit(2)
+        params, preset = previous_fast(params), "fast-20k"
     if args.timesteps is not None:
         if not 1 <= args.timesteps <= 10**7:
             print("fast_preset: --timesteps: must be an integer in [1, 10000000]", file=sys.stderr)

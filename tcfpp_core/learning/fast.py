@@ -12,7 +12,7 @@ fewer gradient steps. So the fast preset (:data:`tcfpp_core.learning.presets.PRE
    large-margin classification loss ``max_a [Q(s, a) + l(a_E, a)] − Q(s, a_E)``, where
    ``l`` is ``margin`` for ``a ≠ a_E`` and 0 otherwise;
 3. trains DQN from there with little exploration, a smaller network and a budget of at most
-   20,000 steps, and stops early (:class:`StopWhenPlanned`, stable-baselines3's
+   40,000 steps, and stops early (:class:`StopWhenPlanned`, stable-baselines3's
    ``EvalCallback``/``StopTrainingOnRewardThreshold`` pattern) when the greedy policy's
    plan reaches the goal by tracking with contacts no worse than the guide's at
    ``patience`` consecutive checks.

@@ -302,7 +302,7 @@ class FastParams:
     pretrain_learning_rate: float = 1e-3
     dagger_rounds: int = 4
     dagger_episodes: int = 2
-    check_interval: int = 1_000
+    check_interval: int = 500
     patience: int = 2
 
     def __post_init__(self) -> None:

@@ -2,8 +2,8 @@
 
 * ``fast`` (beyond the paper; :mod:`tcfpp_core.learning.fast`): the guide controller's
   demonstrations in the replay buffer, DQfD pre-training, a [64, 64] network, at most
-  20,000 steps with early stopping, and of the plans that reach the goal the first no
-  worse than the guide's contacts. A plan in seconds.
+  40,000 steps with a check every 500 steps and early stopping, and of the plans that
+  reach the goal the first no worse than the guide's contacts. A plan in seconds.
 * ``table1``: the paper's Table 1 hyper-parameters and 300,000 steps, the reward g following
   the guide (the reference class drawn with room to spare, :mod:`~.guide`).
 * ``paper``: Table 1 with the reward g following Algorithm 2's shortest path itself, as the
@@ -28,23 +28,30 @@ __all__ = ["DEFAULT_PRESET", "FAST_DQN", "PRESETS", "preset_params"]
 FAST_DQN = DQNParams(
     learning_rate=1e-4,
     gamma=0.9,
-    buffer_size=50_000,
+    buffer_size=60_000,
     batch_size=64,
-    total_timesteps=20_000,
+    total_timesteps=40_000,
     target_update_interval=250,
     learning_starts=0,
-    exploration_fraction=0.3,
+    exploration_fraction=0.15,
     exploration_initial_eps=0.1,
     exploration_final_eps=0.02,
     net_arch=(64, 64),
     fourier_octaves=6,
 )
 """DQN of the fast preset: Table 1's γ, a [64, 64] network on six octaves of Fourier
-features of the observation (:mod:`~.features`), at most 20,000 steps, a learning rate a
+features of the observation (:mod:`~.features`), at most 40,000 steps, a learning rate a
 tenth of Table 1's (the policy is pre-trained; training only corrects it), little
-exploration (the pre-trained policy already follows the guide), learning from the first
-step (the replay buffer starts full of demonstrations) and a buffer large enough that
-none of them is overwritten."""
+exploration (the pre-trained policy already follows the guide; ε reaches its final value
+at step 6,000), learning from the first step (the replay buffer starts full of
+demonstrations) and a buffer large enough that none of them is overwritten.
+
+Most runs stop early, long before the budget (:class:`~.params.FastParams`). The budget
+was 20,000 steps with ε over 30 % of it and a check every 1,000 steps; every run that
+ended no better than the guide had used all of it. The present settings keep the same ε
+schedule step for step, so a run that has not passed its checks by step 20,000 goes on
+as that run continued, and check twice as often, so that more of the policies trained
+along the way are tried as plans."""
 
 PRESETS: dict[str, PipelineParams] = {
     "fast": PipelineParams(

@@ -17,6 +17,7 @@ __all__ = [
     "GROUPS",
     "GROUP_TITLES",
     "HARD_GROUPS",
+    "FRESH_GROUPS",
     "HELDOUT_GROUPS",
     "LEARNERS",
     "METHODS",
@@ -48,6 +49,17 @@ HELDOUT_GROUPS: dict[str, tuple[str, ...]] = {
 """The held-out set: the same four groups drawn by the same generators with new seeds
 (``tools/mapgen/heldout.py``), generated once and never used to tune anything."""
 
+FRESH_GROUPS: dict[str, tuple[str, ...]] = {
+    "s1-dots": tuple(f"dots-{i}" for i in range(16, 21)),
+    "s1-two-bars": tuple(f"two-bars-{i}" for i in range(16, 21)),
+    "s2-dots": tuple(f"dots-{i}-s2" for i in range(16, 21)),
+    "s2-complex": tuple(f"complex-{i}-s2" for i in range(16, 21)),
+}
+"""The fresh set: a second held-out set, the same four groups drawn by the same generators
+with new seeds again (``python -m tools.mapgen.heldout --parts fresh``). It was generated
+after the fast preset's present settings had been fixed and first run with them, so that
+nothing is tuned on it."""
+
 HARD_GROUPS: dict[str, tuple[str, ...]] = {
     "s2-hard": tuple(f"complex-{i}-s2" for i in range(11, 16)),
 }
@@ -60,6 +72,7 @@ COLLECTIONS: dict[str, dict[str, tuple[str, ...]]] = {
     "frozen": GROUPS,
     "heldout": HELDOUT_GROUPS,
     "hard": HARD_GROUPS,
+    "fresh": FRESH_GROUPS,
 }
 """Collection name -> its groups."""
 

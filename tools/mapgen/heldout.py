@@ -367,11 +367,20 @@ def survey_hard(
     return rows
 
 
-def _scenario1() -> list[dict[str, Any]]:
+HELDOUT_INDICES = range(6, 11)
+"""Indices of the held-out set's maps (``dots-6`` ... ``complex-10-s2``)."""
+
+FRESH_INDICES = range(16, 21)
+"""Indices of the fresh set's maps (``dots-16`` ... ``complex-20-s2``): a second held-out
+set drawn the same way, run for the first time by a pre-registered change of the fast
+preset (``docs/results.md``)."""
+
+
+def _scenario1(indices: range = HELDOUT_INDICES) -> list[dict[str, Any]]:
     return (
-        [_dots(i) for i in range(6, 11)]
-        + [_two_bars(i) for i in range(6, 11)]
-        + [_complex(i) for i in range(6, 11)]
+        [_dots(i) for i in indices]
+        + [_two_bars(i) for i in indices]
+        + [_complex(i) for i in indices]
     )
 
 
@@ -416,7 +425,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
     ap.add_argument("--check", action="store_true", help="compare, do not write")
     ap.add_argument(
-        "--parts", nargs="+", choices=["s1", "s2", "hard"], default=["s1", "s2", "hard"]
+        "--parts",
+        nargs="+",
+        choices=["s1", "s2", "hard", "fresh"],
+        default=["s1", "s2", "hard"],
+        help="fresh: the second held-out set's maps and legs (both scenarios)",
     )
     ap.add_argument(
         "--survey",
@@ -468,13 +481,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         return 0
     stale: list[str] = []
-    s1 = _scenario1()
+    s1 = _scenario1() if {"s1", "s2"} & set(args.parts) else []
     if "s1" in args.parts:
         stale += write_or_check(s1, _DATA, check=args.check)
     if "s2" in args.parts:
         stale += write_or_check(_scenario2(s1), _DATA, check=args.check)
     if "hard" in args.parts:
         stale += write_or_check(_hard_all(), _DATA, check=args.check)
+    if "fresh" in args.parts:
+        fresh = _scenario1(FRESH_INDICES)
+        stale += write_or_check(fresh + _scenario2(fresh), _DATA, check=args.check)
     if stale:
         sys.stderr.write(f"stale held-out files: {', '.join(stale)}\n")
         return 1
