@@ -57,17 +57,9 @@ from tcfpp_core.learning.pipeline import PipelineParams, no_worse_than, train_an
 from tcfpp_core.learning.presets import PRESETS, preset_params
 from tcfpp_core.maps import load_problem
 from tools.experiment.cases import COLLECTION_LINK, COLLECTIONS
-from tools.experiment.run import with_link
+from tools.experiment.run import earlier_fast, with_link
 
 TARGETS = {"median_s": 30.0, "p95_s": 90.0, "reached": 0.95, "no_worse": 0.95}
-
-
-def previous_fast(params: PipelineParams) -> PipelineParams:
-    """The fast preset's earlier settings: 20,000 steps, ε over 30 % of them, a check
-    every 1,000 steps (the present ones: 40,000, 15 %, 500)."""
-    assert params.fast is not None
-    dqn = replace(params.dqn, total_timesteps=20_000, exploration_fraction=0.3)
-    return replace(params, dqn=dqn, fast=replace(params.fast, check_interval=1_000))
 
 
 def _summary(label: str, runs: list[dict]) -> None:
@@ -111,9 +103,7 @@ def main() -> None:
     ap.add_argument("--preset", default="fast", choices=sorted(PRESETS))
     ap.add_argument("--maps", nargs="+", default=None, help="only these problem names")
     ap.add_argument("--timesteps", type=int, default=None, help="the preset's step budget")
-    ap.add_argument(
-        "--previous", action="store_true", help="the fast preset's earlier settings"
-    )
+    ap.add_argument("--previous", action="store_true", help="the fast preset's earlier settings")
     ap.add_argument("--jsonl", default=None, help="also append every run to this file")
     args = ap.parse_args()
     params = preset_params(args.preset)
@@ -125,7 +115,7 @@ def main() -> None:
                 file=sys.stderr,
             )
             sys.exit(2)
-        params, preset = previous_fast(params), "fast-20k"
+        params, preset = earlier_fast(params), "fast-20k"
     if args.timesteps is not None:
         if not 1 <= args.timesteps <= 10**7:
             print("fast_preset: --timesteps: must be an integer in [1, 10000000]", file=sys.stderr)

@@ -193,3 +193,49 @@ def test_the_fast_preset_benchmark_refuses_an_unknown_collection_by_name() -> No
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and "--collections" in lines[0] and "'nope'" in lines[0]
     assert done.stdout == ""  # refused before measuring or running anything
+
+
+def test_the_fast_preset_benchmark_refuses_previous_with_another_budget_by_name() -> None:
+    done = _benchmark("--previous", "--timesteps", "5000", "--maps", "none")
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--previous" in lines[0]
+    assert done.stdout == ""
+
+
+def test_the_present_budget_keeps_the_earlier_exploration_schedule_step_for_step() -> None:
+    # A run that has not passed its checks by step 20,000 goes on as the earlier
+    # 20,000-step run continued: stable-baselines3's ε at every step up to there is the same.
+    from stable_baselines3.common.utils import LinearSchedule
+
+    from tools.experiment.run import earlier_fast
+
+    now, before = PRESETS["fast"], earlier_fast(PRESETS["fast"])
+    assert before.dqn.total_timesteps == 20_000 < now.dqn.total_timesteps
+    assert before.fast is not None and now.fast is not None
+    assert before.fast.check_interval == 2 * now.fast.check_interval
+
+    def eps(p: PipelineParams, t: int) -> float:
+        d = p.dqn
+        f = LinearSchedule(
+            d.exploration_initial_eps, d.exploration_final_eps, d.exploration_fraction
+        )
+        return float(f(1.0 - t / d.total_timesteps))
+
+    for t in range(0, 20_001, 100):
+        assert eps(now, t) == pytest.approx(eps(before, t), abs=1e-12)
+    assert eps(now, 5_000) > eps(now, 6_000) == pytest.approx(FAST_DQN.exploration_final_eps)
+    # the buffer holds the whole budget beside the demonstrations
+    assert now.dqn.buffer_size >= now.dqn.total_timesteps + 10_000
+
+
+def test_the_harness_fast_learner_keeps_the_earlier_settings_of_its_recorded_rows() -> None:
+    from tools.experiment.cases import build_specs
+    from tools.experiment.run import pipeline_params
+
+    (spec,) = build_specs(["s1-dots"], [0], maps=["dots-1"], learners=["tcfpp-fast"])
+    assert spec.key.endswith(".t20000.s0")
+    p = pipeline_params(spec)
+    assert p.dqn.total_timesteps == 20_000 and p.dqn.exploration_fraction == 0.3
+    assert p.fast is not None and p.fast.check_interval == 1_000
+    assert p.dqn.net_arch == FAST_DQN.net_arch and p.prefer_guide_contacts

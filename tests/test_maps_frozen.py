@@ -2,9 +2,11 @@
 
 The twenty problems of Table 2 were changed several times after results had been seen;
 from now on they are fixed, and so is the held-out set (``tools/mapgen/heldout.py``),
-which nothing is tuned on. Each problem file's content hash (SHA-256 of its JSON with
-sorted keys and no spaces, first 16 hex digits: :func:`content_hash`) is listed here; a
-generator change that moves a problem fails this test, and such a change needs new names.
+which nothing is tuned on, and so is the fresh set, a second held-out set drawn after
+the fast preset's present settings were fixed. Each problem file's content hash (SHA-256
+of its JSON with sorted keys and no spaces, first 16 hex digits: :func:`content_hash`) is
+listed here; a generator change that moves a problem fails this test, and such a change
+needs new names.
 """
 
 from __future__ import annotations
@@ -68,6 +70,35 @@ HELDOUT = {
     "two-bars-9": "898220678ef42ae2",
 }
 
+FRESH = {
+    "complex-16": "a184e063d6a2fc2c",
+    "complex-16-s2": "042ab12e6f48dcfa",
+    "complex-17": "e5a9e2072047e9f8",
+    "complex-17-s2": "de7583c23b6ae184",
+    "complex-18": "ac3dfe9f76eb0118",
+    "complex-18-s2": "69be235a96fa7041",
+    "complex-19": "0fe9e0c79bd9067d",
+    "complex-19-s2": "951a4d02636be101",
+    "complex-20": "5477b92e2264bcdc",
+    "complex-20-s2": "2cb90bff33089375",
+    "dots-16": "3e5663ce787fb58d",
+    "dots-16-s2": "0f53f9bec135bc83",
+    "dots-17": "c75973631c291504",
+    "dots-17-s2": "f259edb92ed24032",
+    "dots-18": "92f058a6b3f2d53f",
+    "dots-18-s2": "8141781360eb478d",
+    "dots-19": "a7dc92fda3d80328",
+    "dots-19-s2": "3891ec6f93bbde8c",
+    "dots-20": "e49895b478999d4a",
+    "dots-20-s2": "e9e0db47b69414e4",
+    "two-bars-16": "1fa3885f8261fd95",
+    "two-bars-17": "dba9f21e161c5ed8",
+    "two-bars-18": "9bffdb0ecd635bf6",
+    "two-bars-19": "20a80c38f0a1e617",
+    "two-bars-20": "9936c4f1bea94f50",
+}
+"""The fresh set (``python -m tools.mapgen.heldout --parts fresh``), hashed when written."""
+
 HARD = {
     "complex-11": "4e4cbcdb73cdbf7d",
     "complex-11-s2": "591d57e3eb8ecd98",
@@ -117,6 +148,22 @@ def test_a_hard_problem_keeps_its_content(name: str) -> None:
     # the legs carry the paper's unit links; the maps they start from run with the default
     link = load_map_dict(name)["cable"].get("link_length")
     assert link == (1.0 if name.endswith("-s2") else None)
+
+
+@pytest.mark.parametrize("name", sorted(FRESH))
+def test_a_fresh_problem_keeps_its_content(name: str) -> None:
+    assert content_hash(name) == FRESH[name]
+
+
+def test_the_fresh_collection_is_twenty_problems_new_to_every_other_set() -> None:
+    fresh = COLLECTIONS["fresh"]
+    assert list(fresh) == list(COLLECTIONS["frozen"])  # the same four groups
+    names = [n for group in fresh.values() for n in group]
+    seen = {n for c in ("frozen", "heldout", "hard") for g in COLLECTIONS[c].values() for n in g}
+    assert len(names) == 20 and not set(names) & (seen | set(HELDOUT) | set(HARD))
+    assert set(names) <= set(FRESH)
+    for name in names:
+        assert load_problem(name).scenario == (2 if name.endswith("-s2") else 1)
 
 
 def test_the_hard_problems_match_their_generator() -> None:

@@ -14,10 +14,10 @@ from tools.mapgen.hard import HARD_LINK
 __all__ = [
     "ALL_GROUPS",
     "COLLECTIONS",
+    "FRESH_GROUPS",
     "GROUPS",
     "GROUP_TITLES",
     "HARD_GROUPS",
-    "FRESH_GROUPS",
     "HELDOUT_GROUPS",
     "LEARNERS",
     "METHODS",
@@ -261,8 +261,9 @@ def build_specs(
     (i+1)-th (``dots-1, two-bars-1, dots-1-s2, complex-1-s2, dots-2, ...``), so that a
     partly finished experiment already covers every group. ``maps``, if given, keeps only
     those problem names. ``groups`` may name the groups of every collection
-    (:data:`ALL_GROUPS`, e.g. ``heldout/s1-dots``). The fast learner's budget is its
-    preset's (20,000 steps), whatever ``timesteps`` says.
+    (:data:`ALL_GROUPS`, e.g. ``heldout/s1-dots``). The fast learner's budget is that of
+    its earlier settings (20,000 steps, ``tools.experiment.run.earlier_fast``), whatever
+    ``timesteps`` says.
     """
     out = []
     width = max((len(ALL_GROUPS[g]) for g in groups), default=0)
@@ -279,4 +280,5 @@ def build_specs(
 
 
 _FAST_BUDGET = 20_000
-"""The fast preset's budget (``tcfpp_core.learning.presets.FAST_DQN``), as the key says."""
+"""The budget of the fast preset's earlier settings, which the harness's ``tcfpp-fast``
+learner keeps (``tools.experiment.run.earlier_fast``), as the key says."""

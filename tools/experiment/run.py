@@ -8,6 +8,11 @@ method is tracked with the same simulation parameters (a ``link-X`` variant's li
 all of them). The baselines are given the h-signature of the TCFPP plan (§6.3). When no
 policy's plan reaches the goal, its class says little, so the baselines get the reference
 path's signature instead; the rows say which (``signature_source``).
+
+The ``tcfpp-fast`` learner is the fast preset with its earlier settings
+(:func:`earlier_fast`): its rows of Table 2 were measured with them, and a run of the
+harness adds rows that read with those already recorded. The present settings' figures
+come from ``benchmarks/fast_preset.py``.
 """
 
 from __future__ import annotations
@@ -22,7 +27,7 @@ from typing import Any
 from tcfpp_core._types import HSignature, Polyline
 from tools.experiment.cases import RunSpec
 
-__all__ = ["CSV_FIELDS", "guide_row", "pipeline_params", "run_spec", "with_link"]
+__all__ = ["CSV_FIELDS", "earlier_fast", "guide_row", "pipeline_params", "run_spec", "with_link"]
 
 CSV_FIELDS = (
     "key",
@@ -94,12 +99,25 @@ def spec_problem(spec: RunSpec) -> Any:
     return replace(problem, cable=replace(problem.cable, link_length=link))
 
 
+def earlier_fast(params: Any) -> Any:
+    """The fast preset ``params`` with its earlier settings: a budget of 20,000 steps with
+    ε decaying over 30 % of it and a check every 1,000 steps (the present ones: 40,000,
+    15 % and 500; the ε schedule is the same step for step)."""
+    dqn = replace(params.dqn, total_timesteps=20_000, exploration_fraction=0.3)
+    return replace(params, dqn=dqn, fast=replace(params.fast, check_interval=1_000))
+
+
 def pipeline_params(spec: RunSpec) -> Any:
-    """The pipeline settings of a run: the learner's preset, the budget and the variant's
-    reward, link length or guide margin."""
+    """The pipeline settings of a run: the learner's preset (the fast one with its earlier
+    settings, :func:`earlier_fast`), the budget and the variant's reward, link length or
+    guide margin."""
     from tcfpp_core.learning.presets import preset_params
 
-    base = preset_params(spec.preset, {"total_timesteps": spec.timesteps})
+    if spec.preset == "fast":
+        base = earlier_fast(preset_params("fast"))
+        base = replace(base, dqn=replace(base.dqn, total_timesteps=spec.timesteps))
+    else:
+        base = preset_params(spec.preset, {"total_timesteps": spec.timesteps})
     out = replace(
         base,
         reward=replace(base.reward, **spec.reward_overrides),
