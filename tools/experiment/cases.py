@@ -14,6 +14,7 @@ from tools.mapgen.hard import HARD_LINK
 __all__ = [
     "ALL_GROUPS",
     "COLLECTIONS",
+    "EARLIER_FAST_BUDGET",
     "FRESH_GROUPS",
     "GROUPS",
     "GROUP_TITLES",
@@ -270,7 +271,7 @@ def build_specs(
     for seed in seeds:
         for variant in variants:
             for learner in learners:
-                steps = _FAST_BUDGET if learner == "tcfpp-fast" else int(timesteps)
+                steps = EARLIER_FAST_BUDGET if learner == "tcfpp-fast" else int(timesteps)
                 for i in range(width):
                     for group in groups:
                         names = ALL_GROUPS[group]
@@ -279,6 +280,6 @@ def build_specs(
     return out
 
 
-_FAST_BUDGET = 20_000
+EARLIER_FAST_BUDGET = 20_000
 """The budget of the fast preset's earlier settings, which the harness's ``tcfpp-fast``
 learner keeps (``tools.experiment.run.earlier_fast``), as the key says."""

@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from tcfpp_core._types import HSignature, Polyline
-from tools.experiment.cases import RunSpec
+from tools.experiment.cases import EARLIER_FAST_BUDGET, RunSpec
 
 __all__ = ["CSV_FIELDS", "earlier_fast", "guide_row", "pipeline_params", "run_spec", "with_link"]
 
@@ -103,7 +103,7 @@ def earlier_fast(params: Any) -> Any:
     """The fast preset ``params`` with its earlier settings: a budget of 20,000 steps with
     ε decaying over 30 % of it and a check every 1,000 steps (the present ones: 40,000,
     15 % and 500; the ε schedule is the same step for step)."""
-    dqn = replace(params.dqn, total_timesteps=20_000, exploration_fraction=0.3)
+    dqn = replace(params.dqn, total_timesteps=EARLIER_FAST_BUDGET, exploration_fraction=0.3)
     return replace(params, dqn=dqn, fast=replace(params.fast, check_interval=1_000))
 
 
