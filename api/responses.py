@@ -378,6 +378,12 @@ class TriedOut(_Out):
     rollout_steps: int = Field(description="steps of its greedy rollout")
     rollout_end: str = Field(description="goal, collision or step_limit")
     tracking_reaches_goal: bool = Field(description="tracking its planned path reaches the goal")
+    departure_shortcut_m: float = Field(
+        default=0.0,
+        description="the fast preset's departure shortcut: the arc length [m] along the "
+        "rollout to which the path's start was joined straight because that removed contact "
+        "steps; 0: the rollout's own start",
+    )
     verdict: str = Field(description="chosen, or why not")
 
 

@@ -30,14 +30,17 @@ tracking alike, as in the harness.
 such runs are recorded under the preset's name with ``@N`` appended. ``--previous`` runs
 the fast preset with its earlier settings (a budget of 20,000 steps with ε decaying over
 30 % of it, a check every 1,000 steps; recorded as ``fast-20k``), to compare the two on
-the same problems and machine.
+the same problems and machine. ``--no-departure`` runs the present settings without the
+departure shortcut (``tcfpp_core.learning.departure``; recorded as ``fast-nodep``), to
+measure what the shortcut alone changes.
 
     ./dev bench fast_preset [--collections frozen heldout] [--seeds 0 1] [--preset fast]
-        [--maps dots-1 ...] [--timesteps N | --previous] [--jsonl runs.jsonl]
+        [--maps dots-1 ...] [--timesteps N | --previous | --no-departure]
+        [--jsonl runs.jsonl]
 
 Collections: ``frozen`` (the 20 problems of Table 2), ``heldout`` (20 problems of the same
-generators with new seeds), ``fresh`` (20 more, new seeds again), ``hard`` (the harder
-Scenario 2 group). Run it on an idle
+generators with new seeds), ``fresh`` and ``fresh2`` (20 more each, new seeds again),
+``hard`` (the harder Scenario 2 group). Run it on an idle
 machine: the wall times are the figures.
 """
 
@@ -104,10 +107,24 @@ def main() -> None:
     ap.add_argument("--maps", nargs="+", default=None, help="only these problem names")
     ap.add_argument("--timesteps", type=int, default=None, help="the preset's step budget")
     ap.add_argument("--previous", action="store_true", help="the fast preset's earlier settings")
+    ap.add_argument(
+        "--no-departure", action="store_true", help="the present settings without the shortcut"
+    )
     ap.add_argument("--jsonl", default=None, help="also append every run to this file")
     args = ap.parse_args()
     params = preset_params(args.preset)
     preset = args.preset
+    if args.no_departure:
+        if args.preset != "fast" or args.timesteps is not None or args.previous:
+            print(
+                "fast_preset: --no-departure: only with --preset fast, without --timesteps "
+                "and --previous",
+                file=sys.stderr,
+            )
+            sys.exit(2)
+        assert params.fast is not None
+        params = replace(params, fast=replace(params.fast, departure_max=0.0))
+        preset = "fast-nodep"
     if args.previous:
         if args.preset != "fast" or args.timesteps is not None:
             print(
@@ -184,6 +201,10 @@ def main() -> None:
                     "guide_N_cr": None if g is None else g.n_cr_per_min,
                     "steps": steps,
                     "plan_source": plan.plan_source,
+                    # the departure shortcut's arc length on the chosen plan [m] (0: none)
+                    "departure_m": next(
+                        (t.departure_m for t in plan.tried if t.source == plan.plan_source), 0.0
+                    ),
                     "n_co_steps": m.n_co_steps,
                     "n_cr_steps": m.n_cr_steps,
                     "guide_n_co_steps": None if g is None else g.n_co_steps,
@@ -203,7 +224,8 @@ def main() -> None:
                 print(
                     f"{name:16} {seed:4d} {wall:7.1f} {cpu:6.1f} {plan.reached_goal!s:>7} "
                     f"{m.n_co_per_min:6.1f} {m.n_cr_per_min:6.1f} {gco:6.1f} {gcr:6.1f} "
-                    f"{steps:6d} {plan.plan_source}",
+                    f"{steps:6d} {plan.plan_source}"
+                    + (f" (departure {run['departure_m']:g} m)" if run["departure_m"] else ""),
                     flush=True,
                 )
                 if out is not None:

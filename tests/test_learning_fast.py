@@ -203,6 +203,17 @@ def test_the_fast_preset_benchmark_refuses_previous_with_another_budget_by_name(
     assert done.stdout == ""
 
 
+@pytest.mark.parametrize("args", [("--previous",), ("--timesteps", "5000"), ("--preset", "table1")])
+def test_the_fast_preset_benchmark_refuses_no_departure_with_other_settings(
+    args: tuple[str, ...],
+) -> None:
+    done = _benchmark("--no-departure", *args, "--maps", "none")
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--no-departure" in lines[0]
+    assert done.stdout == ""
+
+
 def test_the_present_budget_keeps_the_earlier_exploration_schedule_step_for_step() -> None:
     # A run that has not passed its checks by step 20,000 goes on as the earlier
     # 20,000-step run continued: stable-baselines3's ε at every step up to there is the same.
@@ -238,4 +249,5 @@ def test_the_harness_fast_learner_keeps_the_earlier_settings_of_its_recorded_row
     p = pipeline_params(spec)
     assert p.dqn.total_timesteps == 20_000 and p.dqn.exploration_fraction == 0.3
     assert p.fast is not None and p.fast.check_interval == 1_000
+    assert p.fast.departure_distances == ()  # no departure shortcut then
     assert p.dqn.net_arch == FAST_DQN.net_arch and p.prefer_guide_contacts

@@ -88,6 +88,7 @@ def test_a_plan_that_reaches_the_goal(room_plan: tuple) -> None:
             "rollout_steps": d["tried"][0]["rollout_steps"],
             "rollout_end": "goal",
             "tracking_reaches_goal": True,
+            "departure_shortcut_m": 0.0,
             "verdict": "chosen",
         }
     ]

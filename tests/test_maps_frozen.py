@@ -2,8 +2,9 @@
 
 The twenty problems of Table 2 were changed several times after results had been seen;
 from now on they are fixed, and so is the held-out set (``tools/mapgen/heldout.py``),
-which nothing is tuned on, and so is the fresh set, a second held-out set drawn after
-the fast preset's present settings were fixed. Each problem file's content hash (SHA-256
+which nothing is tuned on, and so are the fresh set, a second held-out set drawn after
+the fast preset's 40,000-step settings were fixed, and the second fresh set, drawn after
+its departure shortcut was fixed. Each problem file's content hash (SHA-256
 of its JSON with sorted keys and no spaces, first 16 hex digits: :func:`content_hash`) is
 listed here; a generator change that moves a problem fails this test, and such a change
 needs new names.
@@ -99,6 +100,36 @@ FRESH = {
 }
 """The fresh set (``python -m tools.mapgen.heldout --parts fresh``), hashed when written."""
 
+FRESH2 = {
+    "complex-21": "7443a63740e4b2b1",
+    "complex-21-s2": "cc65d73dde8a8b07",
+    "complex-22": "882c008e152b64af",
+    "complex-22-s2": "b93e6a9a792d3823",
+    "complex-23": "74bc07c33067a82f",
+    "complex-23-s2": "3ca5d85f615af381",
+    "complex-24": "4665797e1564f956",
+    "complex-24-s2": "03ae99c3d380226a",
+    "complex-25": "8849db380700eae7",
+    "complex-25-s2": "2da8f344c1b7961a",
+    "dots-21": "9e4788db37b32b29",
+    "dots-21-s2": "88d353792f79f199",
+    "dots-22": "57afdb44bee6e4a4",
+    "dots-22-s2": "6cc81841bcabe94a",
+    "dots-23": "740aefabf31a7d91",
+    "dots-23-s2": "1d41ee8b45401de0",
+    "dots-24": "527db7d281b243e2",
+    "dots-24-s2": "be9b6c5b27a5afc4",
+    "dots-25": "ae8f96dd7f154e2f",
+    "dots-25-s2": "600eee8a6dff6773",
+    "two-bars-21": "97dddfe3652c9d60",
+    "two-bars-22": "87fefd49f9c0a121",
+    "two-bars-23": "5de0ff56536f9d38",
+    "two-bars-24": "fdbe1b7f6a3ea6db",
+    "two-bars-25": "d458e9295b0caaa8",
+}
+"""The second fresh set (``python -m tools.mapgen.heldout --parts fresh2``), hashed when
+written."""
+
 HARD = {
     "complex-11": "4e4cbcdb73cdbf7d",
     "complex-11-s2": "591d57e3eb8ecd98",
@@ -162,6 +193,27 @@ def test_the_fresh_collection_is_twenty_problems_new_to_every_other_set() -> Non
     seen = {n for c in ("frozen", "heldout", "hard") for g in COLLECTIONS[c].values() for n in g}
     assert len(names) == 20 and not set(names) & (seen | set(HELDOUT) | set(HARD))
     assert set(names) <= set(FRESH)
+    for name in names:
+        assert load_problem(name).scenario == (2 if name.endswith("-s2") else 1)
+
+
+@pytest.mark.parametrize("name", sorted(FRESH2))
+def test_a_second_fresh_problem_keeps_its_content(name: str) -> None:
+    assert content_hash(name) == FRESH2[name]
+
+
+def test_the_second_fresh_collection_is_twenty_problems_new_to_every_other_set() -> None:
+    fresh2 = COLLECTIONS["fresh2"]
+    assert list(fresh2) == list(COLLECTIONS["frozen"])  # the same four groups
+    names = [n for group in fresh2.values() for n in group]
+    seen = {
+        n
+        for c in ("frozen", "heldout", "hard", "fresh")
+        for g in COLLECTIONS[c].values()
+        for n in g
+    }
+    assert len(names) == 20 and not set(names) & (seen | set(HELDOUT) | set(HARD) | set(FRESH))
+    assert set(names) <= set(FRESH2)
     for name in names:
         assert load_problem(name).scenario == (2 if name.endswith("-s2") else 1)
 

@@ -290,6 +290,10 @@ class FastParams:
         check_interval: environment steps between early-stopping checks [steps].
         patience: consecutive passing checks that stop training [checks]; the check right
             after pre-training counts.
+        departure_max: the departure shortcut (:mod:`tcfpp_core.learning.departure`)
+            tries joining the start straight to the plan's points at arc lengths
+            ``departure_step, 2·departure_step, …`` up to this [m]; 0 turns it off.
+        departure_step: spacing of those arc lengths [m].
     """
 
     demo_episodes: int = 8
@@ -304,6 +308,8 @@ class FastParams:
     dagger_episodes: int = 2
     check_interval: int = 500
     patience: int = 2
+    departure_max: float = 5.0
+    departure_step: float = 0.5
 
     def __post_init__(self) -> None:
         ints = {
@@ -331,6 +337,16 @@ class FastParams:
         for name in ("margin", "margin_weight"):
             if getattr(self, name) < 0:
                 raise InvalidOption("must be non-negative", f"fast.{name}")
+        if not 0.0 <= self.departure_max <= 20.0:
+            raise InvalidOption("must be in [0, 20] [m]", "fast.departure_max")
+        if not 0.05 <= self.departure_step <= 20.0:
+            raise InvalidOption("must be in [0.05, 20] [m]", "fast.departure_step")
+
+    @property
+    def departure_distances(self) -> tuple[float, ...]:
+        """The arc lengths the departure shortcut tries [m] (none when it is off)."""
+        n = math.floor(self.departure_max / self.departure_step + 1e-9)
+        return tuple(round(k * self.departure_step, 9) for k in range(1, n + 1))
 
     def to_dict(self) -> dict[str, Any]:
         """JSON form."""

@@ -238,11 +238,14 @@ class Tried:
         source: ``"final"`` or ``"snapshot@N"``.
         rollout: its greedy rollout, simplified.
         tracking: the tracked metrics of the simplified path.
+        departure_m: the departure shortcut's arc length [m] when it straightened the
+            path's start (:mod:`tcfpp_core.learning.departure`), else 0.
     """
 
     source: str
     rollout: PlannedPath
     tracking: Metrics
+    departure_m: float = 0.0
 
     @property
     def reaches_goal(self) -> bool:
@@ -257,6 +260,7 @@ class Tried:
             "rollout_steps": self.rollout.steps,
             "rollout_end": self.rollout.termination,
             "tracking_reaches_goal": self.reaches_goal,
+            "departure_shortcut_m": self.departure_m,
             "verdict": why,
         }
 
@@ -480,8 +484,21 @@ def _try(problem: Problem, model: Any, source: str, prep: _Prepared, p: Pipeline
         use_reference=p.use_reference,
         tolerance=p.simplify_tolerance,
     )
+    return _tracked(problem, source, rollout, p)
+
+
+def _tracked(problem: Problem, source: str, rollout: PlannedPath, p: PipelineParams) -> Tried:
+    """Track a rollout's waypoints; with the fast preset, straighten its departure where
+    that removes contact steps (:mod:`tcfpp_core.learning.departure`)."""
     tracking = evaluate_path(problem, rollout.path, p.track_sim).metrics
-    return Tried(source, rollout, tracking)
+    if p.fast is None or not p.fast.departure_distances:
+        return Tried(source, rollout, tracking)
+    from tcfpp_core.learning.departure import shortcut_departure
+
+    rollout, tracking, s = shortcut_departure(
+        problem, rollout, tracking, p.track_sim, p.fast.departure_distances
+    )
+    return Tried(source, rollout, tracking, departure_m=s)
 
 
 def no_worse_than(m: Metrics, guide: Metrics) -> bool:
@@ -742,8 +759,8 @@ class _FastRun:
         )
         if not rollout.reached_goal:
             return False
-        tracking = evaluate_path(self.problem, rollout.path, p.track_sim).metrics
-        tried = Tried(source or f"snapshot@{t}", rollout, tracking)
+        tried = _tracked(self.problem, source or f"snapshot@{t}", rollout, p)
+        tracking = tried.tracking
         if not tried.reaches_goal:
             return False
         self.passed[tried.source] = (tried, copy.deepcopy(model.policy.state_dict()))

@@ -15,6 +15,7 @@ __all__ = [
     "ALL_GROUPS",
     "COLLECTIONS",
     "EARLIER_FAST_BUDGET",
+    "FRESH2_GROUPS",
     "FRESH_GROUPS",
     "GROUPS",
     "GROUP_TITLES",
@@ -61,6 +62,16 @@ with new seeds again (``python -m tools.mapgen.heldout --parts fresh``). It was 
 after the fast preset's present settings had been fixed and first run with them, so that
 nothing is tuned on it."""
 
+FRESH2_GROUPS: dict[str, tuple[str, ...]] = {
+    "s1-dots": tuple(f"dots-{i}" for i in range(21, 26)),
+    "s1-two-bars": tuple(f"two-bars-{i}" for i in range(21, 26)),
+    "s2-dots": tuple(f"dots-{i}-s2" for i in range(21, 26)),
+    "s2-complex": tuple(f"complex-{i}-s2" for i in range(21, 26)),
+}
+"""The second fresh set: a third held-out set, drawn the same way with new seeds again
+(``python -m tools.mapgen.heldout --parts fresh2``) after the fast preset's departure
+shortcut had been fixed, and first run to judge it."""
+
 HARD_GROUPS: dict[str, tuple[str, ...]] = {
     "s2-hard": tuple(f"complex-{i}-s2" for i in range(11, 16)),
 }
@@ -74,6 +85,7 @@ COLLECTIONS: dict[str, dict[str, tuple[str, ...]]] = {
     "heldout": HELDOUT_GROUPS,
     "hard": HARD_GROUPS,
     "fresh": FRESH_GROUPS,
+    "fresh2": FRESH2_GROUPS,
 }
 """Collection name -> its groups."""
 

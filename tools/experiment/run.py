@@ -104,7 +104,9 @@ def earlier_fast(params: Any) -> Any:
     ε decaying over 30 % of it and a check every 1,000 steps (the present ones: 40,000,
     15 % and 500; the ε schedule is the same step for step)."""
     dqn = replace(params.dqn, total_timesteps=EARLIER_FAST_BUDGET, exploration_fraction=0.3)
-    return replace(params, dqn=dqn, fast=replace(params.fast, check_interval=1_000))
+    return replace(
+        params, dqn=dqn, fast=replace(params.fast, check_interval=1_000, departure_max=0.0)
+    )
 
 
 def pipeline_params(spec: RunSpec) -> Any:

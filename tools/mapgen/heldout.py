@@ -375,6 +375,11 @@ FRESH_INDICES = range(16, 21)
 set drawn the same way, run for the first time by a pre-registered change of the fast
 preset (``docs/results.md``)."""
 
+FRESH2_INDICES = range(21, 26)
+"""Indices of the second fresh set's maps (``dots-21`` ... ``complex-25-s2``): a third
+held-out set drawn the same way after the departure shortcut of the fast preset was fixed,
+and run for the first time to judge it (``docs/results.md``)."""
+
 
 def _scenario1(indices: range = HELDOUT_INDICES) -> list[dict[str, Any]]:
     return (
@@ -427,9 +432,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument(
         "--parts",
         nargs="+",
-        choices=["s1", "s2", "hard", "fresh"],
+        choices=["s1", "s2", "hard", "fresh", "fresh2"],
         default=["s1", "s2", "hard"],
-        help="fresh: the second held-out set's maps and legs (both scenarios)",
+        help="fresh, fresh2: the second and third held-out sets' maps and legs (both scenarios)",
     )
     ap.add_argument(
         "--survey",
@@ -491,6 +496,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if "fresh" in args.parts:
         fresh = _scenario1(FRESH_INDICES)
         stale += write_or_check(fresh + _scenario2(fresh), _DATA, check=args.check)
+    if "fresh2" in args.parts:
+        fresh2 = _scenario1(FRESH2_INDICES)
+        stale += write_or_check(fresh2 + _scenario2(fresh2), _DATA, check=args.check)
     if stale:
         sys.stderr.write(f"stale held-out files: {', '.join(stale)}\n")
         return 1
