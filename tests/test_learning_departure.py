@@ -105,3 +105,19 @@ def test_no_distances_or_no_contacts_leave_the_plan_as_it_is() -> None:
     m = evaluate_path(room, free.path).metrics
     assert contact_steps(m) == 0
     assert shortcut_departure(room, free, m, DEFAULT_SIM, DISTANCES) == (free, m, 0.0)
+
+
+def test_a_policy_stored_before_the_shortcut_replays_without_it() -> None:
+    from tcfpp_core.learning.pipeline import stored_pipeline_params
+    from tcfpp_core.learning.presets import PRESETS
+
+    now = PRESETS["fast"].to_dict()
+    assert stored_pipeline_params(now) == PRESETS["fast"]  # recorded: kept as it is
+    kept = {k: v for k, v in now["fast"].items() if not k.startswith("departure")}
+    before = {**now, "fast": kept}
+    old = stored_pipeline_params(before)
+    assert old.fast is not None and old.fast.departure_distances == ()
+    assert old.fast.check_interval == PRESETS["fast"].fast.check_interval  # the rest as stored
+    # settings without the fast preset are untouched
+    table1 = PRESETS["table1"].to_dict()
+    assert stored_pipeline_params(table1) == PRESETS["table1"]

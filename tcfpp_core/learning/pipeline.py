@@ -16,8 +16,10 @@ The stages, in order (reported in :attr:`TrainingProgress.stage`):
 3. ``planning``: the candidates, in order, are the final policy (if its greedy rollout
    reached the goal) and then the kept snapshots, best greedy return first. Each is rolled
    out greedily, the rollout simplified to waypoints, and the waypoints tracked with pure
-   pursuit (``evaluate_path``). The plan is the first candidate whose tracking reaches the
-   goal; its ``plan_source`` is ``"final"`` or ``"snapshot@N"``.
+   pursuit (``evaluate_path``); with the fast preset, the waypoints' start is straightened
+   first where tracking shows that this removes contact steps
+   (:mod:`tcfpp_core.learning.departure`). The plan is the first candidate whose tracking
+   reaches the goal; its ``plan_source`` is ``"final"`` or ``"snapshot@N"``.
 4. When none does, ``plan_source`` is ``"none"``, ``reached_goal`` is false, the planned
    path is the final policy's attempt, and the result carries a fallback: the guide path,
    tracked the same way and flagged as such, with advice.
@@ -67,6 +69,7 @@ __all__ = [
     "TrainingStopped",
     "Tried",
     "replay_policy",
+    "stored_pipeline_params",
     "train_and_plan",
 ]
 
@@ -895,6 +898,21 @@ def _metadata(
     }
 
 
+def stored_pipeline_params(data: Mapping[str, Any]) -> PipelineParams:
+    """The settings a stored policy was trained with, from its metadata's ``pipeline``.
+
+    Policies trained before the departure shortcut existed record fast settings without
+    ``departure_max``; they were planned without it, so they replay without it.
+
+    Raises:
+        InvalidOption: as :meth:`PipelineParams.from_dict`.
+    """
+    fast = data.get("fast") if isinstance(data, Mapping) else None
+    if isinstance(fast, Mapping) and "departure_max" not in fast:
+        data = {**data, "fast": {**fast, "departure_max": 0.0}}
+    return PipelineParams.from_dict(data)
+
+
 def replay_policy(policy_path: Path | str, problem: Problem | None = None) -> PlanResult:
     """Plan with a saved policy: stages 1, 3 and 4 with the settings it was trained with.
 
@@ -917,7 +935,7 @@ def replay_policy(policy_path: Path | str, problem: Problem | None = None) -> Pl
         raise InvalidOption(
             f"not a policy of format {FORMAT} (train it again with this version)", "policy"
         )
-    params = PipelineParams.from_dict(meta["pipeline"])
+    params = stored_pipeline_params(meta["pipeline"])
     trained = problem_from_dict(meta["problem"])
     if problem is None:
         problem = trained

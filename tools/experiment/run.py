@@ -101,8 +101,9 @@ def spec_problem(spec: RunSpec) -> Any:
 
 def earlier_fast(params: Any) -> Any:
     """The fast preset ``params`` with its earlier settings: a budget of 20,000 steps with
-    ε decaying over 30 % of it and a check every 1,000 steps (the present ones: 40,000,
-    15 % and 500; the ε schedule is the same step for step)."""
+    ε decaying over 30 % of it, a check every 1,000 steps and no departure shortcut (the
+    present ones: 40,000, 15 %, 500 and the shortcut; the ε schedule is the same step for
+    step)."""
     dqn = replace(params.dqn, total_timesteps=EARLIER_FAST_BUDGET, exploration_fraction=0.3)
     return replace(
         params, dqn=dqn, fast=replace(params.fast, check_interval=1_000, departure_max=0.0)
