@@ -121,3 +121,29 @@ def test_a_policy_stored_before_the_shortcut_replays_without_it() -> None:
     # settings without the fast preset are untouched
     table1 = PRESETS["table1"].to_dict()
     assert stored_pipeline_params(table1) == PRESETS["table1"]
+
+
+@pytest.mark.parametrize(
+    ("args", "named"),
+    [(("--collections", "nope"), "--collections"), (("--runs", "/nonexistent.jsonl"), "--runs")],
+)
+def test_the_guide_departure_benchmark_refuses_bad_input_by_name(
+    args: tuple[str, ...], named: str
+) -> None:
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    done = subprocess.run(
+        [sys.executable, "benchmarks/guide_departure.py", *args],
+        cwd=root,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin"},
+    )
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and named in lines[0]
+    assert done.stdout == ""
