@@ -15,6 +15,7 @@ from tcfpp_core.maps import load_problem
 from tcfpp_core.problem import Problem, problem_from_dict
 from tcfpp_core.sim.evaluate import evaluate_path
 from tcfpp_core.sim.params import DEFAULT_SIM
+from tests.bench_helpers import run_benchmark
 
 DISTANCES = FastParams().departure_distances
 
@@ -130,19 +131,7 @@ def test_a_policy_stored_before_the_shortcut_replays_without_it() -> None:
 def test_the_guide_departure_benchmark_refuses_bad_input_by_name(
     args: tuple[str, ...], named: str
 ) -> None:
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    root = Path(__file__).resolve().parents[1]
-    done = subprocess.run(
-        [sys.executable, "benchmarks/guide_departure.py", *args],
-        cwd=root,
-        capture_output=True,
-        text=True,
-        timeout=120,
-        env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin"},
-    )
+    done = run_benchmark("guide_departure", *args)
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and named in lines[0]

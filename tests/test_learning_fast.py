@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import math
 import subprocess
-import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -22,6 +21,7 @@ from tcfpp_core.learning.train import STAGES, TrainingProgress, build_env, read_
 from tcfpp_core.maps import load_problem
 from tcfpp_core.problem import problem_from_dict
 from tcfpp_core.sim.evaluate import evaluate_path
+from tests.bench_helpers import run_benchmark
 
 ROOM = problem_from_dict(
     {
@@ -168,15 +168,7 @@ def test_the_fast_preset_plans_a_bundled_problem_that_reaches_the_goal(tmp_path:
 
 def _benchmark(*args: str) -> subprocess.CompletedProcess[str]:
     """``benchmarks/fast_preset.py`` with ``args``, as a user runs it."""
-    root = Path(__file__).resolve().parents[1]
-    return subprocess.run(
-        [sys.executable, "benchmarks/fast_preset.py", *args],
-        cwd=root,
-        capture_output=True,
-        text=True,
-        timeout=120,
-        env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin"},
-    )
+    return run_benchmark("fast_preset", *args)
 
 
 @pytest.mark.parametrize("value", ["0", "-5", "20000000"])

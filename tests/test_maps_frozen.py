@@ -186,34 +186,21 @@ def test_a_fresh_problem_keeps_its_content(name: str) -> None:
     assert content_hash(name) == FRESH[name]
 
 
-def test_the_fresh_collection_is_twenty_problems_new_to_every_other_set() -> None:
-    fresh = COLLECTIONS["fresh"]
-    assert list(fresh) == list(COLLECTIONS["frozen"])  # the same four groups
-    names = [n for group in fresh.values() for n in group]
-    seen = {n for c in ("frozen", "heldout", "hard") for g in COLLECTIONS[c].values() for n in g}
-    assert len(names) == 20 and not set(names) & (seen | set(HELDOUT) | set(HARD))
-    assert set(names) <= set(FRESH)
-    for name in names:
-        assert load_problem(name).scenario == (2 if name.endswith("-s2") else 1)
-
-
 @pytest.mark.parametrize("name", sorted(FRESH2))
 def test_a_second_fresh_problem_keeps_its_content(name: str) -> None:
     assert content_hash(name) == FRESH2[name]
 
 
-def test_the_second_fresh_collection_is_twenty_problems_new_to_every_other_set() -> None:
-    fresh2 = COLLECTIONS["fresh2"]
-    assert list(fresh2) == list(COLLECTIONS["frozen"])  # the same four groups
-    names = [n for group in fresh2.values() for n in group]
-    seen = {
-        n
-        for c in ("frozen", "heldout", "hard", "fresh")
-        for g in COLLECTIONS[c].values()
-        for n in g
-    }
-    assert len(names) == 20 and not set(names) & (seen | set(HELDOUT) | set(HARD) | set(FRESH))
-    assert set(names) <= set(FRESH2)
+@pytest.mark.parametrize("collection", ["fresh", "fresh2"])
+def test_a_fresh_collection_is_twenty_problems_new_to_every_other_set(collection: str) -> None:
+    hashed = {"fresh": FRESH, "fresh2": FRESH2}
+    groups = COLLECTIONS[collection]
+    assert list(groups) == list(COLLECTIONS["frozen"])  # the same four groups
+    names = [n for group in groups.values() for n in group]
+    seen = {n for c in COLLECTIONS if c != collection for g in COLLECTIONS[c].values() for n in g}
+    others = set(HELDOUT) | set(HARD) | {n for c, h in hashed.items() if c != collection for n in h}
+    assert len(names) == 20 and not set(names) & (seen | others)
+    assert set(names) <= set(hashed[collection])
     for name in names:
         assert load_problem(name).scenario == (2 if name.endswith("-s2") else 1)
 

@@ -40,6 +40,7 @@ from tcfpp_core._types import Polyline
 from tcfpp_core.env.reward import RewardParams, reward_params_from_dict
 from tcfpp_core.exceptions import InfeasibleGoal, InvalidOption
 from tcfpp_core.homotopy.reference import ReferencePathResult, compute_reference_path
+from tcfpp_core.learning.departure import shortcut_departure
 from tcfpp_core.learning.guide import DEFAULT_GUIDE, GuideParams, guide_path
 from tcfpp_core.learning.params import DQNParams, FastParams
 from tcfpp_core.learning.rollout import DEFAULT_SIMPLIFY_TOLERANCE, PlannedPath, plan_with_model
@@ -496,8 +497,6 @@ def _tracked(problem: Problem, source: str, rollout: PlannedPath, p: PipelinePar
     tracking = evaluate_path(problem, rollout.path, p.track_sim).metrics
     if p.fast is None or not p.fast.departure_distances:
         return Tried(source, rollout, tracking)
-    from tcfpp_core.learning.departure import shortcut_departure
-
     rollout, tracking, s = shortcut_departure(
         problem, rollout, tracking, p.track_sim, p.fast.departure_distances
     )
