@@ -18,6 +18,7 @@ import argparse
 import json
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from tcfpp_core.homotopy import compute_reference_path
@@ -32,10 +33,13 @@ from tcfpp_core.sim.evaluate import evaluate_path
 from tcfpp_core.sim.metrics import Metrics
 from tools.experiment.cases import COLLECTION_LINK, COLLECTIONS
 
+PARAMS = preset_params("fast")
+"""The fast preset: its guide, tracking and shortcut settings."""
+
 
 def guide_both_ways(name: str) -> tuple[Metrics, Metrics, float]:
     """The tracked guide's metrics, the straightened guide's and the arc length taken."""
-    params = preset_params("fast")
+    params = PARAMS
     assert params.fast is not None
     problem = load_problem(name)
     ref = compute_reference_path(problem)
@@ -114,8 +118,6 @@ def main() -> None:
 
 def _rates(n_co: float, n_cr: float, like: Metrics) -> Metrics:
     """A run's recorded per-minute rates as metrics ``no_worse_than`` can compare."""
-    from dataclasses import replace
-
     return replace(like, n_co_per_min=float(n_co), n_cr_per_min=float(n_cr))
 
 

@@ -97,7 +97,7 @@ def shortcut_departure(
     field = clearance_field(problem.map)
     radius = problem.robot.radius
     anchors = problem.map.anchors
-    best: tuple[tuple[int, float, float], Polyline, Metrics, float] | None = None
+    best: tuple[tuple[int, float, float], Polyline, Metrics] | None = None
     first = math.dist(plan.path[0], plan.path[1]) if len(plan.path) >= 2 else 0.0
     for s in sorted(float(d) for d in distances):
         if s <= first + 1e-9:
@@ -112,10 +112,10 @@ def shortcut_departure(
         m = evaluate_path(problem, path, sim).metrics
         if not m.reached_goal or contact_steps(m) >= contact_steps(tracking):
             continue
-        key = (contact_steps(m), float(m.time_s), s)
+        key = (contact_steps(m), float(m.time_s), s)  # fewest steps, then sooner, shorter
         if best is None or key < best[0]:
-            best = (key, path, m, s)
+            best = (key, path, m)
     if best is None:
         return plan, tracking, 0.0
-    _, path, m, s = best
+    (_, _, s), path, m = best
     return replace(plan, path=path), m, s
